@@ -1,0 +1,82 @@
+"""C code of the NLP, generated once per node count, compiled with gcc and cached on disk.
+
+IPOPT then loads the shared library by file name; function evaluations run about three times faster than in
+CasADi's virtual machine (model.md). The cache key covers everything the generated code depends on, so a change
+of the model's source or of CasADi builds anew. Concurrent workers take a file lock: one compiles, the others wait.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+
+from solver import dynamics, problem
+
+COMPILER_FLAGS = ["-O1", "-shared", "-fPIC"]  # -O1: compiles in seconds, runs within a few % of -O3
+
+
+def cache_dir() -> Path:
+    root = os.environ.get("STS_CACHE_DIR") or os.path.join(os.path.expanduser("~"), ".cache", "sts-optimizer")
+    path = Path(root)
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def source_key(num_intervals: int) -> str:
+    h = hashlib.sha256()
+    for module in (dynamics, problem):
+        h.update(Path(module.__file__ or "").read_bytes())
+    h.update(ca.__version__.encode())
+    h.update(" ".join(COMPILER_FLAGS).encode())
+    h.update(str(num_intervals).encode())
+    return h.hexdigest()[:16]
+
+
+def library_path(num_intervals: int) -> Path:
+    return cache_dir() / f"sts_nlp_N{num_intervals}_{source_key(num_intervals)}.so"
+
+
+def compiler_available() -> bool:
+    return shutil.which(os.environ.get("CC", "gcc")) is not None
+
+
+def ensure_compiled(num_intervals: int) -> Path | None:
+    """Path of the compiled NLP for this node count, building it if needed; None without a C compiler."""
+    target = library_path(num_intervals)
+    if target.exists():
+        return target
+    if not compiler_available():
+        return None
+    lock_path = target.with_suffix(".lock")
+    with open(lock_path, "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            if target.exists():  # another process built it while we waited
+                return target
+            built = problem.build_problem(num_intervals)
+            generator = ca.nlpsol("sts_nlp", "ipopt", built.nlp)
+            with tempfile.TemporaryDirectory(dir=cache_dir()) as tmp:
+                c_file = Path(tmp) / "sts_nlp.c"
+                cwd = os.getcwd()
+                os.chdir(tmp)
+                try:
+                    generator.generate_dependencies(c_file.name)
+                finally:
+                    os.chdir(cwd)
+                so_tmp = Path(tmp) / "sts_nlp.so"
+                subprocess.run(
+                    [os.environ.get("CC", "gcc"), *COMPILER_FLAGS, str(c_file), "-o", str(so_tmp), "-lm"],
+                    check=True,
+                    capture_output=True,
+                )
+                os.replace(so_tmp, target)  # atomic: readers never see half a library
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+    return target

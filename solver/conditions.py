@@ -1,0 +1,191 @@
+"""Boundary conditions, bounds and parameter values of one scenario (numbers, no symbols).
+
+| symbol      | meaning                                                            | unit    |
+|-------------|--------------------------------------------------------------------|---------|
+| r_start     | seated pose: shank vertical, thigh from seat height, trunk flexed  | rad     |
+| r_end       | standing pose: every link vertical                                 | rad     |
+| u_start/end | joint torques of static equilibrium in those poses                 | N m     |
+| y_seat      | seat surface height, placed so the seated start needs no knee torque | m     |
+| pen_0       | seat penetration of the seated start                               | m       |
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+
+import casadi as ca
+import numpy as np
+
+from solver.body import JOINTS, N_LINKS, Body, body_for
+from solver.dynamics import LAYOUT, body_params, continuous_functions
+from solver.problem import ABS_TO_ANAT, ANAT_TO_ABS, U_SCALE_NM, VariableViews
+from solver.scenario import Scenario
+from solver.version import SOLVER_SETTINGS
+
+DEG = np.pi / 180.0
+
+# Torque bounds of a plausible adult, both legs summed, N m (lower = flexor/backward, upper = forward sense of u).
+# Orders of magnitude of published isometric maxima of young adults (e.g. Anderson et al. 2007, J Biomech 40:
+# 3105; trunk: McGill 1997): ankle plantarflexion 300 / dorsiflexion 100, knee extension 400 / flexion 200,
+# hip extension 400 / flexion 200, lumbar and thoracic 300, neck 60. In the sign of u: plantarflexion,
+# hip/trunk/neck extension are negative u; knee extension is positive u.
+TORQUE_LOWER_NM = np.array([-300.0, -200.0, -400.0, -300.0, -300.0, -60.0])
+TORQUE_UPPER_NM = np.array([100.0, 400.0, 200.0, 300.0, 300.0, 60.0])
+KNEE = JOINTS.index("knee")
+
+# Anatomical angle bounds, deg: dorsiflexion, knee, hip, lumbar, thoracic, neck flexion (our reading of
+# normal ranges of motion, e.g. AAOS; the trunk ranges split the lumbar and thoracic shares).
+ANGLE_LOWER_DEG = np.array([-30.0, -5.0, -20.0, -30.0, -25.0, -60.0])
+ANGLE_UPPER_DEG = np.array([45.0, 150.0, 140.0, 60.0, 45.0, 60.0])
+
+WEIGHT_TORQUE_RATE_S2 = float(SOLVER_SETTINGS["torque_rate_weight_s2"])  # type: ignore[arg-type]
+COST_SCALE = 1.0e4  # J is of order (100 N m)^2 s
+
+
+@cache
+def _functions() -> dict[str, ca.Function]:
+    return continuous_functions()
+
+
+@dataclass
+class Conditions:
+    scenario: Scenario
+    body: Body
+    q_start: np.ndarray
+    q_end: np.ndarray
+    u_start: np.ndarray
+    u_end: np.ndarray
+    y_seat: float
+    x_anchor: float
+    penetration_start_m: float
+    lbx: np.ndarray
+    ubx: np.ndarray
+
+    def params(self, eps: float, seat_on: float = 1.0) -> np.ndarray:
+        s = self.scenario
+        alpha = np.ones(N_LINKS)
+        alpha[KNEE] = s.knee_effort_weight
+        return LAYOUT.pack(
+            **body_params(self.body),
+            h=s.duration_s / s.num_nodes,
+            y_seat=self.y_seat,
+            x_anchor=self.x_anchor,
+            eps=eps,
+            seat_on=seat_on,
+            alpha=alpha,
+            w_rate=WEIGHT_TORQUE_RATE_S2,
+            cost_scale=COST_SCALE,
+        )
+
+
+def start_pose(scenario: Scenario, body: Body) -> np.ndarray:
+    """Absolute angles: shank vertical, hip at seat_height_pct of knee height, trunk links at trunk_flexion_deg."""
+    shank, thigh = body.length_m[0], body.length_m[1]
+    cos_thigh = (scenario.seat_height_pct / 100.0 - 1.0) * shank / thigh
+    theta_thigh = -np.arccos(np.clip(cos_thigh, -1.0, 1.0))  # the hip is behind the knee: tilted backward
+    trunk = scenario.trunk_flexion_deg * DEG
+    return np.array([0.0, theta_thigh, trunk, trunk, trunk, trunk])
+
+
+def _hip(q: np.ndarray, p: np.ndarray) -> np.ndarray:
+    joints, _ = _functions()["points"](q, p)
+    return np.asarray(joints)[:, 2]
+
+
+def static_torques(q: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """u with B u + Q_seat(q, 0) = dV/dq: the torques that hold pose q still."""
+    f = _functions()
+    zero = np.zeros(N_LINKS)
+    dv = np.asarray(f["potential_gradient"](q, p)).ravel()
+    q_passive = np.asarray(f["generalized_forces"](q, zero, zero, p)).ravel()  # seat only, at rest
+    rhs = dv - q_passive
+    # B is upper bidiagonal (Q_i = u_i - u_(i+1)): back-substitute from the neck down.
+    u = np.zeros(N_LINKS)
+    acc = 0.0
+    for i in reversed(range(N_LINKS)):
+        acc += rhs[i]
+        u[i] = acc
+    return u
+
+
+def _place_seat(q0: np.ndarray, base: np.ndarray) -> tuple[float, float]:
+    """Seat height such that the seated start needs no knee torque (the thighs rest on the seat)."""
+    hip_y = _hip(q0, base)[1]
+    p = base.copy()
+
+    def knee_torque(pen: float) -> float:
+        p[LAYOUT.slices["y_seat"]] = hip_y + pen
+        return float(static_torques(q0, p)[KNEE])
+
+    # The knee torque falls as the seat pushes harder (deeper penetration): bisect for zero.
+    lo, hi = 0.0, 0.02
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if knee_torque(mid) < 0:
+            hi = mid
+        else:
+            lo = mid
+    pen = 0.5 * (lo + hi)
+    return hip_y + pen, pen
+
+
+def conditions_for(scenario: Scenario, eps: float) -> Conditions:
+    body = body_for(scenario)
+    q_start = start_pose(scenario, body)
+    q_end = np.zeros(N_LINKS)
+    base = _params_without_seat(scenario, body, eps)
+    base[LAYOUT.slices["x_anchor"]] = _hip(q_start, base)[0]
+    y_seat, pen0 = _place_seat(q_start, base)
+    base[LAYOUT.slices["y_seat"]] = y_seat
+    u_start = static_torques(q_start, base)
+    u_end = static_torques(q_end, base)
+    lbx, ubx = _bounds(scenario, q_start, q_end, u_start, u_end)
+    return Conditions(
+        scenario, body, q_start, q_end, u_start, u_end, y_seat, float(base[LAYOUT.slices["x_anchor"]][0]), pen0, lbx, ubx
+    )
+
+
+def _params_without_seat(scenario: Scenario, body: Body, eps: float) -> np.ndarray:
+    c = Conditions(scenario, body, *(np.zeros(N_LINKS),) * 4, 0.0, 0.0, 0.0, np.zeros(0), np.zeros(0))
+    return c.params(eps)
+
+
+def torque_bounds(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    lower, upper = TORQUE_LOWER_NM.copy(), TORQUE_UPPER_NM.copy()
+    share = scenario.knee_strength_pct / 100.0
+    lower[KNEE] *= share
+    upper[KNEE] *= share
+    return lower, upper
+
+
+def _bounds(
+    scenario: Scenario, q_start: np.ndarray, q_end: np.ndarray, u_start: np.ndarray, u_end: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    n = scenario.num_nodes
+    views = VariableViews(n)
+    u_lo, u_hi = torque_bounds(scenario)
+    r_lo = np.tile(ANGLE_LOWER_DEG * DEG, (n + 1, 1))
+    r_hi = np.tile(ANGLE_UPPER_DEG * DEG, (n + 1, 1))
+    u_lo_grid = np.tile(u_lo, (n + 1, 1))
+    u_hi_grid = np.tile(u_hi, (n + 1, 1))
+    # A start pose beyond the angle bounds is still the start: widen the bounds to it rather than fail.
+    r_start = ABS_TO_ANAT @ q_start
+    r_lo = np.minimum(r_lo, r_start)
+    r_hi = np.maximum(r_hi, r_start)
+    for k, q, u in ((0, q_start, u_start), (n, q_end, u_end)):
+        r = ABS_TO_ANAT @ q
+        r_lo[k] = r_hi[k] = r
+        u_lo_grid[k] = u_hi_grid[k] = u
+    return views.join(r_lo, u_lo_grid), views.join(r_hi, u_hi_grid)
+
+
+def anatomical(q: np.ndarray) -> np.ndarray:
+    return (ABS_TO_ANAT @ np.asarray(q).T).T
+
+
+def absolute(r: np.ndarray) -> np.ndarray:
+    return (ANAT_TO_ABS @ np.asarray(r).T).T
+
+
+__all__ = ["Conditions", "conditions_for", "static_torques", "start_pose", "torque_bounds", "U_SCALE_NM"]

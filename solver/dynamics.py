@@ -1,0 +1,264 @@
+"""Continuous mechanics of the six-link chain, its seat, and the midpoint discrete Lagrangian (CasADi SX).
+
+Coordinates: absolute link angles from the vertical, theta_i, positive = the link's top tilted forward (+x).
+The ankle is a pin at the origin; x points forward, y up. Everything here is symbolic; numbers come in as the
+parameter vector described by `ParamLayout`, so one built problem serves every body and scenario.
+
+| symbol      | meaning                                                        | unit        |
+|-------------|----------------------------------------------------------------|-------------|
+| q, theta    | absolute link angles                                           | rad         |
+| v           | angular velocities dq/dt                                        | rad/s       |
+| u           | joint torques; u_i acts +u_i on link i and -u_i on link i-1    | N m         |
+| Q           | generalized forces: u_i - u_(i+1) + damping + J^T F_seat       | N m         |
+| P_i         | lower joint of link i (P_1 ankle, P_3 hip, P_7 top of head)    | m           |
+| G_i         | centre of mass of link i                                       | m           |
+| h           | time step T / N                                                | s           |
+| y_seat      | height of the seat surface under the hip                       | m           |
+| x_anchor    | where the hip sat (the horizontal seat spring's rest point)    | m           |
+| eps         | contact smoothing width (continued from 4 mm to 0.5 mm)        | m           |
+| alpha_seat  | exponent of the seat spring 0.5*10^(alpha*pen), Eq. (9)        | 1/m         |
+| beta_seat   | seat damping, Eq. (9)                                          | N s/m       |
+| L_d         | midpoint discrete Lagrangian h*L((q0+q1)/2, (q1-q0)/h)         | J s         |
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from solver.body import GRAVITY_M_S2, N_LINKS, Body
+
+# Seat constants (model.md, "The seat"; measured to support the seated body with about 4 mm penetration).
+SEAT_ALPHA_PER_M = 750.0
+SEAT_BETA_NS_M = 4000.0
+# The exponent is capped (penetration reaches centimetres during iterations) and continued linearly beyond it.
+SEAT_FORCE_CAP_N = 3000.0
+# Horizontal seat force: stiff spring-damper around where the hip sat, saturating like friction (our choice).
+SEAT_X_STIFFNESS_N_M = 2.0e4
+SEAT_X_MAX_N = 200.0
+# Far from the seat even the exponential spring's tail is switched off, so a standing body feels nothing.
+SEAT_FAR_M = 0.02
+# Smooth max(F, 0): the damper must never pull the hip down into the seat.
+SEAT_FORCE_SMOOTH_N = 1.0
+
+
+class ParamLayout:
+    """Named views into the NLP parameter vector (never bare slicing at call sites)."""
+
+    fields: tuple[tuple[str, int], ...] = (
+        ("mass", N_LINKS),
+        ("length", N_LINKS),
+        ("com", N_LINKS),
+        ("inertia", N_LINKS),
+        ("stiffness", N_LINKS),
+        ("damping", N_LINKS),
+        ("gravity", 1),
+        ("h", 1),
+        ("y_seat", 1),
+        ("x_anchor", 1),
+        ("eps", 1),
+        ("seat_on", 1),
+        ("alpha", N_LINKS),
+        ("w_rate", 1),
+        ("cost_scale", 1),
+    )
+
+    def __init__(self) -> None:
+        self.slices: dict[str, slice] = {}
+        start = 0
+        for name, size in self.fields:
+            self.slices[name] = slice(start, start + size)
+            start += size
+        self.size = start
+
+    def view(self, p: ca.SX) -> dict[str, ca.SX]:
+        return {name: p[s] for name, s in self.slices.items()}
+
+    def pack(self, **values: float | np.ndarray) -> np.ndarray:
+        missing = set(self.slices) - set(values)
+        if missing:
+            raise KeyError(f"parameters missing: {sorted(missing)}")
+        out = np.zeros(self.size)
+        for name, s in self.slices.items():
+            out[s] = values[name]
+        return out
+
+
+LAYOUT = ParamLayout()
+
+
+def body_params(body: Body) -> dict[str, np.ndarray | float]:
+    return {
+        "mass": body.mass_kg,
+        "length": body.length_m,
+        "com": body.com_m,
+        "inertia": body.inertia_kgm2,
+        "stiffness": body.stiffness_Nm_rad,
+        "damping": body.damping_Nms_rad,
+        "gravity": GRAVITY_M_S2,
+    }
+
+
+@dataclass
+class Symbols:
+    q: ca.SX
+    v: ca.SX
+    u: ca.SX
+    p: ca.SX
+    par: dict[str, ca.SX]
+
+
+def _unit(theta: ca.SX) -> ca.SX:
+    return ca.vertcat(ca.sin(theta), ca.cos(theta))
+
+
+def joints_and_coms(q: ca.SX, par: dict[str, ca.SX]) -> tuple[list[ca.SX], list[ca.SX]]:
+    """P_1..P_7 (lower joint of each link and the top of the head) and G_1..G_6."""
+    joints = [ca.SX.zeros(2)]
+    coms = []
+    for i in range(N_LINKS):
+        e = _unit(q[i])
+        coms.append(joints[i] + par["com"][i] * e)
+        joints.append(joints[i] + par["length"][i] * e)
+    return joints, coms
+
+
+def lagrangian(q: ca.SX, v: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
+    """L = T - V: link kinetic energy, gravity, and the trunk springs at rest at zero relative angle."""
+    _, coms = joints_and_coms(q, par)
+    kinetic = 0
+    potential = 0
+    for i in range(N_LINKS):
+        vg = ca.jtimes(coms[i], q, v)
+        kinetic += 0.5 * par["mass"][i] * ca.dot(vg, vg) + 0.5 * par["inertia"][i] * v[i] ** 2
+        potential += par["mass"][i] * par["gravity"] * coms[i][1]
+    for i in range(1, N_LINKS):
+        potential += 0.5 * par["stiffness"][i] * (q[i] - q[i - 1]) ** 2
+    return kinetic - potential
+
+
+def energy(q: ca.SX, v: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
+    _, coms = joints_and_coms(q, par)
+    total = 0
+    for i in range(N_LINKS):
+        vg = ca.jtimes(coms[i], q, v)
+        total += 0.5 * par["mass"][i] * ca.dot(vg, vg) + 0.5 * par["inertia"][i] * v[i] ** 2
+        total += par["mass"][i] * par["gravity"] * coms[i][1]
+    for i in range(1, N_LINKS):
+        total += 0.5 * par["stiffness"][i] * (q[i] - q[i - 1]) ** 2
+    return total
+
+
+def _sigmoid(x: ca.SX) -> ca.SX:
+    return 0.5 * (1.0 + ca.tanh(0.5 * x))  # 1/(1+exp(-x)) without overflow far from contact
+
+
+def _smooth_pos(x: ca.SX, scale: float) -> ca.SX:
+    return 0.5 * (x + ca.sqrt(x**2 + scale**2))
+
+
+def seat_force(q: ca.SX, v: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
+    """Force of the chair on the hip, (F_x, F_y): the paper's Eq. (9), smoothed for a gradient solver."""
+    joints, _ = joints_and_coms(q, par)
+    hip = joints[2]
+    hip_vel = ca.jtimes(hip, q, v)
+    pen = par["y_seat"] - hip[1]
+    pen_rate = -hip_vel[1]
+    # Exponential spring 0.5*10^(alpha*pen): smooth in itself; capped in exponent, continued linearly (C1).
+    e = SEAT_ALPHA_PER_M * np.log(10.0) * pen
+    e_cap = float(np.log(2.0 * SEAT_FORCE_CAP_N))
+    spring = ca.if_else(e < e_cap, 0.5 * ca.exp(ca.fmin(e, e_cap)), SEAT_FORCE_CAP_N * (1 + e - e_cap))
+    contact = _sigmoid(pen / par["eps"])  # the damper and the horizontal force act only in contact
+    far = _sigmoid((pen + SEAT_FAR_M) / 0.005)
+    fy = far * _smooth_pos(spring + contact * SEAT_BETA_NS_M * pen_rate, SEAT_FORCE_SMOOTH_N)
+    dx = hip[0] - par["x_anchor"]
+    fx = -contact * SEAT_X_MAX_N * ca.tanh((SEAT_X_STIFFNESS_N_M * dx + SEAT_BETA_NS_M * hip_vel[0]) / SEAT_X_MAX_N)
+    return par["seat_on"] * ca.vertcat(fx, fy)
+
+
+def generalized_forces(q: ca.SX, v: ca.SX, u: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
+    """Q = B u (Eq. 6) + trunk damping + J^T F_seat (the seat acts at the hip joint)."""
+    u_next = ca.vertcat(u[1:], 0)
+    forces = u - u_next
+    for i in range(1, N_LINKS):
+        f = par["damping"][i] * (v[i] - v[i - 1])
+        forces[i] -= f
+        forces[i - 1] += f
+    joints, _ = joints_and_coms(q, par)
+    hip_jac = ca.jacobian(joints[2], q)
+    return forces + hip_jac.T @ seat_force(q, v, par)
+
+
+def symbols() -> Symbols:
+    q = ca.SX.sym("q", N_LINKS)
+    v = ca.SX.sym("v", N_LINKS)
+    u = ca.SX.sym("u", N_LINKS)
+    p = ca.SX.sym("p", LAYOUT.size)
+    return Symbols(q, v, u, p, LAYOUT.view(p))
+
+
+def continuous_functions() -> dict[str, ca.Function]:
+    """Named point-wise functions used in post-processing and tests."""
+    s = symbols()
+    joints, coms = joints_and_coms(s.q, s.par)
+    lag = lagrangian(s.q, s.v, s.par)
+    dl_dv = ca.gradient(lag, s.v)
+    dl_dq = ca.gradient(lag, s.q)
+    qf = generalized_forces(s.q, s.v, s.u, s.par)
+    mass_matrix = ca.jacobian(dl_dv, s.v)
+    # M(q) a + c(q, v) = Q  with  c = d/dt(dL/dv)|_(a=0) - dL/dq
+    bias = ca.jtimes(dl_dv, s.q, s.v) - dl_dq
+    return {
+        "points": ca.Function("points", [s.q, s.p], [ca.horzcat(*joints), ca.horzcat(*coms)], ["q", "p"], ["joints", "coms"]),
+        "seat_force": ca.Function("seat_force", [s.q, s.v, s.p], [seat_force(s.q, s.v, s.par)], ["q", "v", "p"], ["F"]),
+        "generalized_forces": ca.Function("generalized_forces", [s.q, s.v, s.u, s.p], [qf], ["q", "v", "u", "p"], ["Q"]),
+        "energy": ca.Function("energy", [s.q, s.v, s.p], [energy(s.q, s.v, s.par)], ["q", "v", "p"], ["E"]),
+        "mass_matrix": ca.Function("mass_matrix", [s.q, s.p], [mass_matrix], ["q", "p"], ["M"]),
+        "bias": ca.Function("bias", [s.q, s.v, s.p], [bias], ["q", "v", "p"], ["c"]),
+        "potential_gradient": ca.Function(
+            "potential_gradient", [s.q, s.p], [ca.substitute(-dl_dq, s.v, ca.DM.zeros(N_LINKS))], ["q", "p"], ["dV"]
+        ),
+    }
+
+
+def _pointwise(builder) -> ca.Function:  # type: ignore[no-untyped-def]
+    # Differentiation needs pure symbols; a Function of (q, v, u, p) can then be called on expressions.
+    s = symbols()
+    return ca.Function(builder.__name__.strip("_"), [s.q, s.v, s.u, s.p], [builder(s.q, s.v, s.u, s.par)])
+
+
+def _lagrangian_quv(q: ca.SX, v: ca.SX, u: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
+    return lagrangian(q, v, par)
+
+
+def discrete_lagrangian(q0: ca.SX, q1: ca.SX, p: ca.SX) -> ca.SX:
+    h = LAYOUT.view(p)["h"]
+    lag = _pointwise(_lagrangian_quv)
+    return h * lag(0.5 * (q0 + q1), (q1 - q0) / h, ca.SX.zeros(N_LINKS), p)
+
+
+def interval_function() -> ca.Function:
+    """One interval [k, k+1] of the forced DEL equations and of the cost.
+
+    Outputs a = D1 L_d(q0, q1) + f-, b = D2 L_d(q0, q1) + f+, with f- = f+ = (h/2) Q at the interval midpoint,
+    and the interval's share of J (trapezoidal effort plus torque-rate term). The DEL at an inner node k is
+    b_(k-1) + a_k = 0; the Legendre transforms give p_0 = -a_0 and p_N = b_(N-1).
+    """
+    q0 = ca.SX.sym("q0", N_LINKS)
+    q1 = ca.SX.sym("q1", N_LINKS)
+    u0 = ca.SX.sym("u0", N_LINKS)
+    u1 = ca.SX.sym("u1", N_LINKS)
+    p = ca.SX.sym("p", LAYOUT.size)
+    par = LAYOUT.view(p)
+    h = par["h"]
+    ld = discrete_lagrangian(q0, q1, p)
+    forces = _pointwise(generalized_forces)
+    force = 0.5 * h * forces(0.5 * (q0 + q1), (q1 - q0) / h, 0.5 * (u0 + u1), p)
+    a = ca.gradient(ld, q0) + force
+    b = ca.gradient(ld, q1) + force
+    effort = 0.5 * h * (ca.dot(par["alpha"], u0**2) + ca.dot(par["alpha"], u1**2))
+    rate = par["w_rate"] * h * ca.sumsqr((u1 - u0) / h)
+    cost = (effort + rate) / par["cost_scale"]
+    return ca.Function("interval", [q0, q1, u0, u1, p], [a, b, cost], ["q0", "q1", "u0", "u1", "p"], ["a", "b", "cost"])

@@ -1,0 +1,103 @@
+"""The DMOC nonlinear program for N nodes: variables, objective, dynamics, boundary conditions (symbolic only).
+
+Built once per node count; every scenario and body enters through the parameter vector and the bounds, so the
+built (and compiled) problem is reused. Decision variables are anatomical angles and scaled torques, node by node.
+
+| symbol | meaning                                                                    | unit  |
+|--------|----------------------------------------------------------------------------|-------|
+| N      | number of intervals (num_nodes); nodes k = 0..N                            | 1     |
+| r_k    | anatomical angles at node k (dorsiflexion, knee, hip, lumbar, thoracic,    | rad   |
+|        | neck flexion); theta = A r                                                 |       |
+| s_k    | scaled joint torques u_k / U_SCALE                                         | 1     |
+| a_k,b_k| D1/D2 L_d + f of interval k (see dynamics.interval_function)               | N m s |
+| J      | sum over intervals of the trapezoidal effort and torque-rate terms         | 1     |
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from solver.body import N_LINKS
+from solver.dynamics import LAYOUT, interval_function
+
+U_SCALE_NM = 100.0  # torques are hundreds of N m: the NLP sees u / U_SCALE
+# The hip may not sink more than this into the seat: keeps IPOPT out of the exponential spring's far range.
+MAX_PENETRATION_M = 0.01
+N_VARS_PER_NODE = 2 * N_LINKS
+
+# theta = ANAT_TO_ABS @ r: theta1 = r1 (dorsiflexion), theta2 = theta1 - knee flexion,
+# theta3 = theta2 + hip flexion, theta(i) = theta(i-1) + trunk/neck flexion for i = 4..6.
+ANAT_TO_ABS = np.zeros((N_LINKS, N_LINKS))
+for _i in range(N_LINKS):
+    ANAT_TO_ABS[_i, 0] = 1.0
+    for _j in range(1, _i + 1):
+        ANAT_TO_ABS[_i, _j] = -1.0 if _j == 1 else 1.0
+ABS_TO_ANAT = np.linalg.inv(ANAT_TO_ABS)
+
+
+@dataclass(frozen=True)
+class VariableViews:
+    """Where each quantity lives in the flat decision vector w (node-major: [r_0, s_0, r_1, s_1, ...])."""
+
+    num_intervals: int
+
+    @property
+    def size(self) -> int:
+        return N_VARS_PER_NODE * (self.num_intervals + 1)
+
+    def split(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(r, u) as arrays of shape (N+1, 6): angles in rad, torques in N m."""
+        grid = np.asarray(w, dtype=float).reshape(self.num_intervals + 1, N_VARS_PER_NODE)
+        return grid[:, :N_LINKS].copy(), grid[:, N_LINKS:] * U_SCALE_NM
+
+    def join(self, r: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return np.hstack([r, np.asarray(u) / U_SCALE_NM]).ravel()
+
+
+@dataclass
+class BuiltProblem:
+    num_intervals: int
+    nlp: dict[str, ca.MX]
+    views: VariableViews
+
+    @property
+    def num_dynamics(self) -> int:
+        return N_LINKS * (self.num_intervals + 1)
+
+    @property
+    def num_constraints(self) -> int:
+        return self.num_dynamics + self.num_intervals + 1
+
+    def constraint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        lbg = np.concatenate([np.zeros(self.num_dynamics), np.full(self.num_intervals + 1, -np.inf)])
+        ubg = np.concatenate([np.zeros(self.num_dynamics), np.ones(self.num_intervals + 1)])
+        return lbg, ubg
+
+
+def build_problem(num_intervals: int) -> BuiltProblem:
+    """Variables, objective and the forced DEL with its boundary Legendre conditions, as an MX NLP."""
+    n = num_intervals
+    views = VariableViews(n)
+    # --- variables
+    w = ca.MX.sym("w", views.size)
+    p = ca.MX.sym("p", LAYOUT.size)
+    grid = ca.reshape(w, N_VARS_PER_NODE, n + 1)
+    r = grid[:N_LINKS, :]
+    q = ca.mtimes(ca.DM(ANAT_TO_ABS), r)
+    u = grid[N_LINKS:, :] * U_SCALE_NM
+    # --- dynamics and objective: one interval's equations, mapped over the horizon
+    interval = interval_function().map(n, "serial")
+    a, b, cost = interval(q[:, :n], q[:, 1:], u[:, :n], u[:, 1:], ca.repmat(p, 1, n))
+    h = p[LAYOUT.slices["h"]]
+    residual_scale = 1.0 / (h * U_SCALE_NM)
+    # --- constraints: p_0 = -a_0 = 0, inner DEL b_(k-1) + a_k = 0, p_N = b_(N-1) = 0
+    g = ca.horzcat(a[:, 0], b[:, : n - 1] + a[:, 1:], b[:, n - 1]) * residual_scale
+    # --- path constraint: seat penetration / MAX_PENETRATION <= 1 at every node
+    length = p[LAYOUT.slices["length"]]
+    hip_y = length[0] * ca.cos(q[0, :]) + length[1] * ca.cos(q[1, :])
+    pen = (p[LAYOUT.slices["y_seat"]] - hip_y) / MAX_PENETRATION_M
+    nlp = {"x": w, "p": p, "f": ca.sum2(cost), "g": ca.vertcat(ca.vec(g), ca.vec(pen))}
+    return BuiltProblem(n, nlp, views)

@@ -1,0 +1,243 @@
+"""Solving: prepared IPOPT instances per node count, contact continuation, and the multi-start.
+
+Strategy (reported in every result): for each named start (solver.guess.STARTS), solve with the contact
+smoothing width 4 mm from the guess, then at 0.5 mm warm-started from it (primal and dual). Keep the lowest
+final objective among the starts that converged; ties go to the first start, so the answer is reproducible.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from solver.codegen import ensure_compiled
+from solver.conditions import COST_SCALE, Conditions, conditions_for
+from solver.exceptions import SolveFailed
+from solver.guess import STARTS, guess
+from solver.problem import BuiltProblem, build_problem
+from solver.version import SOLVER_SETTINGS
+
+CONTACT_WIDTHS_M: list[float] = list(SOLVER_SETTINGS["contact_widths_m"])  # type: ignore[call-overload]
+TOLERANCE = 1e-6
+MAX_ITER = 800
+DEFAULT_TIME_LIMIT_S = float(os.environ.get("STS_SOLVER_TIME_LIMIT_S", "300"))
+
+ProgressFn = Callable[[dict[str, Any]], None]
+
+_BASE_OPTIONS: dict[str, Any] = {
+    "print_time": False,
+    "ipopt.print_level": 0,
+    "ipopt.sb": "yes",
+    "ipopt.tol": TOLERANCE,
+    "ipopt.max_iter": MAX_ITER,
+    "ipopt.linear_solver": "mumps",
+    # MUMPS scaling off: about 30 % faster on this problem with the same iterates (model.md).
+    "ipopt.mumps_scaling": 0,
+    "ipopt.mumps_permuting_scaling": 0,
+}
+_WARM_OPTIONS: dict[str, Any] = {
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.warm_start_bound_push": 1e-9,
+    "ipopt.warm_start_mult_bound_push": 1e-9,
+    "ipopt.mu_init": 1e-5,
+}
+
+
+def ipopt_version() -> str:
+    libs = glob.glob(os.path.join(os.path.dirname(ca.__file__), "libipopt.so.*.*.*"))
+    return libs[0].rsplit(".so.", 1)[1] if libs else "unknown"
+
+
+class _Listener(ca.Callback):
+    """IPOPT iteration callback; forwards (iteration, objective, violation, elapsed) to whoever listens now."""
+
+    def __init__(self, name: str, nx: int, ng: int, np_: int) -> None:
+        ca.Callback.__init__(self)
+        self.nx, self.ng, self.np_ = nx, ng, np_
+        self.target: Callable[[float, np.ndarray], None] | None = None
+        self.construct(name, {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "ret"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        n = ca.nlpsol_out(i)
+        if n in ("f",):
+            return ca.Sparsity.scalar()
+        if n in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nx)
+        if n in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        if n == "lam_p":
+            return ca.Sparsity.dense(self.np_)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg: list[ca.DM]) -> list[ca.DM]:
+        if self.target is not None:
+            self.target(float(arg[1]), np.asarray(arg[2]).ravel())
+        return [ca.DM(0)]
+
+
+@dataclass
+class Prepared:
+    """What is built once per node count: the problem and its cold and warm IPOPT instances."""
+
+    problem: BuiltProblem
+    cold: ca.Function
+    warm: ca.Function
+    listener: _Listener
+    compiled: bool
+    prepare_s: float
+
+
+_PREPARED: dict[tuple[int, float], Prepared] = {}
+
+
+def prepare(num_nodes: int, time_limit_s: float = DEFAULT_TIME_LIMIT_S) -> Prepared:
+    """Build (or load the compiled) NLP for this node count; cached for the life of the process."""
+    key = (num_nodes, time_limit_s)
+    if key in _PREPARED:
+        return _PREPARED[key]
+    t0 = time.perf_counter()
+    built = build_problem(num_nodes)
+    library = ensure_compiled(num_nodes)
+    source: Any = str(library) if library is not None else built.nlp
+    listener = _Listener(f"listener{num_nodes}", built.views.size, built.num_constraints, built.nlp["p"].numel())
+    opts = dict(_BASE_OPTIONS, **{"ipopt.max_wall_time": time_limit_s, "iteration_callback": listener})
+    cold = ca.nlpsol(f"sts_cold_{num_nodes}", "ipopt", source, opts)
+    warm = ca.nlpsol(f"sts_warm_{num_nodes}", "ipopt", source, dict(opts, **_WARM_OPTIONS))
+    prepared = Prepared(built, cold, warm, listener, library is not None, time.perf_counter() - t0)
+    _PREPARED[key] = prepared
+    return prepared
+
+
+@dataclass
+class StageRun:
+    start: str
+    contact_width_m: float
+    status: str
+    success: bool
+    iterations: int
+    objective: float
+    wall_s: float
+
+
+@dataclass
+class StartRun:
+    name: str
+    stages: list[StageRun]
+    w: np.ndarray
+    objective: float
+    success: bool
+
+
+@dataclass
+class RawSolution:
+    conditions: Conditions
+    problem: BuiltProblem
+    w: np.ndarray
+    chosen: StartRun
+    starts: list[StartRun] = field(default_factory=list)
+    wall_s: float = 0.0
+    compiled: bool = False
+
+    @property
+    def objective_spread(self) -> float:
+        ok = [s.objective for s in self.starts if s.success]
+        return (max(ok) - min(ok)) / abs(min(ok)) if len(ok) > 1 else 0.0
+
+
+def _violation(prepared: Prepared, g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> float:
+    return float(np.max(np.maximum(0.0, np.maximum(lbg - g, g - ubg)), initial=0.0))
+
+
+def solve_raw(
+    scenario_obj: Any,
+    progress: ProgressFn | None = None,
+    time_limit_s: float = DEFAULT_TIME_LIMIT_S,
+    starts: list[str] | None = None,
+) -> RawSolution:
+    """All starts with continuation; raises SolveFailed when none converges."""
+    n = scenario_obj.num_nodes
+    prepared = prepare(n, time_limit_s)
+    lbg, ubg = prepared.problem.constraint_bounds()
+    t_start = time.perf_counter()
+    iterations = 0
+    names = starts or list(STARTS)
+    stage_total = len(names) * len(CONTACT_WIDTHS_M)
+    stage_index = 0
+
+    def on_iteration(f: float, g: np.ndarray) -> None:
+        nonlocal iterations
+        iterations += 1
+        if progress is not None:
+            progress(
+                {
+                    "iteration": iterations,
+                    "objective": f,
+                    "constraint_violation": _violation(prepared, g, lbg, ubg),
+                    "elapsed_s": time.perf_counter() - t_start,
+                    "stage": stage_index + 1,
+                    "stages": stage_total,
+                }
+            )
+
+    prepared.listener.target = on_iteration
+    runs: list[StartRun] = []
+    conds = [conditions_for(scenario_obj, eps) for eps in CONTACT_WIDTHS_M]
+    try:
+        for name in names:
+            stages: list[StageRun] = []
+            w = guess(conds[0], STARTS[name], CONTACT_WIDTHS_M[0])
+            lam_x = lam_g = None
+            for si, (eps, cond) in enumerate(zip(CONTACT_WIDTHS_M, conds, strict=True)):
+                remaining = time_limit_s - (time.perf_counter() - t_start)
+                if remaining <= 0:
+                    raise SolveFailed("timed_out", f"time limit of {time_limit_s:g} s reached before start {name}")
+                args: dict[str, Any] = {
+                    "x0": w, "p": cond.params(eps), "lbx": cond.lbx, "ubx": cond.ubx, "lbg": lbg, "ubg": ubg,
+                }
+                solver = prepared.cold if si == 0 else prepared.warm
+                if si > 0:
+                    args.update(lam_x0=lam_x, lam_g0=lam_g)
+                t0 = time.perf_counter()
+                out = solver(**args)
+                stats = solver.stats()
+                stage_index += 1
+                w = np.asarray(out["x"]).ravel()
+                lam_x, lam_g = out["lam_x"], out["lam_g"]
+                stages.append(
+                    StageRun(name, eps, stats["return_status"], bool(stats["success"]), int(stats["iter_count"]),
+                             float(out["f"]) * COST_SCALE, time.perf_counter() - t0)
+                )
+                if stats["return_status"] == "Maximum_WallTime_Exceeded":
+                    raise SolveFailed("timed_out", f"IPOPT stopped at the time limit ({time_limit_s:g} s)",
+                                      solver_status=stats["return_status"])
+            last = stages[-1]
+            runs.append(StartRun(name, stages, w, last.objective, last.success))
+    finally:
+        prepared.listener.target = None
+    ok = [r for r in runs if r.success]
+    if not ok:
+        statuses = ", ".join(f"{r.name}: {r.stages[-1].status}" for r in runs)
+        kind = "infeasible" if any("Infeasible" in r.stages[-1].status for r in runs) else "did_not_converge"
+        raise SolveFailed(kind, f"no start converged ({statuses})", solver_status=runs[-1].stages[-1].status)
+    best = min(ok, key=lambda r: r.objective)  # min keeps the first of equal objectives
+    return RawSolution(conds[-1], prepared.problem, best.w, best, runs, time.perf_counter() - t_start,
+                       prepared.compiled)

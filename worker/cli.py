@@ -1,0 +1,103 @@
+"""The `sts` command. `sts solve` runs the solver in this process (no server needed)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+from solver.scenario import RANGES, Scenario
+
+
+def _add_scenario_flags(parser: argparse.ArgumentParser) -> None:
+    for name, (lo, hi, unit, default) in RANGES.items():
+        kind = int if name == "num_nodes" else float
+        shown = "the paper's subject" if default is None else default
+        parser.add_argument(
+            "--" + name.replace("_", "-"),
+            dest=name,
+            type=kind,
+            default=None,
+            help=f"{lo:g} to {hi:g} {unit} (default {shown})".replace("  ", " "),
+        )
+    parser.add_argument("--label", default=None, help="a name for the result (at most 80 characters)")
+
+
+def _summary(result: dict[str, Any]) -> str:
+    peaks = result["peaks"]
+    solver = result["solver"]
+    lines = [
+        f"scenario {result['scenario_id'][:12]}  body {result['body']['name']}  "
+        f"{result['body']['total_mass_kg']:.1f} kg",
+        f"{'joint':<10}{'peak |torque| N m':>19}{'N m/kg':>8}{'extensor':>10}{'flexor':>9}{'peak deg/s':>12}{'ROM deg':>9}",
+    ]
+    for joint, pk in peaks["joints"].items():
+        lines.append(
+            f"{joint:<10}{pk['peak_abs_torque_Nm']:>19.1f}{pk['peak_abs_torque_Nm_per_kg']:>8.2f}"
+            f"{pk['max_extensor_torque_Nm']:>10.1f}{pk['max_flexor_torque_Nm']:>9.1f}"
+            f"{pk['peak_abs_velocity_deg_s']:>12.1f}{pk['range_of_motion_deg']:>9.1f}"
+        )
+    ph = result["phases"]
+
+    def pct(name: str) -> str:
+        v = ph[name]["pct"]
+        return "n/a" if v is None else f"{v:.0f} %"
+
+    lines += [
+        f"GRF peak {peaks['grf_vertical_max_N']:.0f} N ({peaks['grf_vertical_max_bw']:.2f} BW); "
+        f"trunk flexion peak {peaks['trunk_flexion_max_deg']:.1f} deg",
+        f"seat-off {pct('seat_off')}, max dorsiflexion {pct('max_dorsiflexion')}, "
+        f"end of extension {pct('end_of_extension')}",
+        f"solver {solver['status']}: {solver['iterations_all_starts']} iterations over "
+        f"{len(solver['strategy']['starts'])} starts, chosen {solver['strategy']['chosen_start']}, "
+        f"objective {solver['objective']:.1f}, spread {100 * solver['strategy']['objective_spread']:.1f} %, "
+        f"{solver['wall_time_s']:.2f} s",
+    ]
+    return "\n".join(lines)
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    from pydantic import ValidationError
+
+    fields = {name: getattr(args, name) for name in (*RANGES, "label") if getattr(args, name) is not None}
+    try:
+        scenario = Scenario.model_validate(fields)
+    except ValidationError as exc:
+        for err in exc.errors():
+            print(f"error: {err['msg'].removeprefix('Value error, ')}", file=sys.stderr)
+        return 2
+    from solver.api import solve
+    from solver.exceptions import SolveFailed
+
+    try:
+        solution = solve(scenario)
+    except SolveFailed as exc:
+        print(f"solve failed ({exc.kind}): {exc.message}", file=sys.stderr)
+        return 1
+    result = solution.to_dict()
+    print(_summary(result))
+    if args.output:
+        with open(args.output, "w") as fh:
+            json.dump(result, fh, allow_nan=False)
+        print(f"result written to {args.output}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="sts", description="Sit-to-stand optimal control.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p_solve = sub.add_parser("solve", help="solve one scenario in this process and print a summary")
+    _add_scenario_flags(p_solve)
+    p_solve.add_argument("--output", "-o", default=None, help="write the result JSON to this file")
+    p_solve.set_defaults(func=_cmd_solve)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return int(args.func(args))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
