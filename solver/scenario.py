@@ -109,7 +109,7 @@ class Scenario(BaseModel):
     body_mass_kg: Annotated[float | None, _number("body_mass_kg"), Field(None, description="Body mass, kg; null with body_height_m null = the paper's Table 1 body.", **_example("body_mass_kg"))]
     body_height_m: Annotated[float | None, _number("body_height_m"), Field(None, description="Body height, m; null with body_mass_kg null = the paper's Table 1 body.", **_example("body_height_m"))]
     num_nodes: Annotated[int, _number("num_nodes", integer=True), Field(100, description="Time nodes of the discretization.", **_example("num_nodes"))]
-    label: Annotated[str | None, BeforeValidator(_label), Field(None, max_length=LABEL_MAX_CHARS, description="A name for dashboards; not part of the cache key.")]
+    label: Annotated[str | None, BeforeValidator(_label), Field(None, description="A name for dashboards; not part of the cache key.", json_schema_extra={"maxLength": LABEL_MAX_CHARS})]
 
     @model_validator(mode="after")
     def _fill_body(self) -> Scenario:

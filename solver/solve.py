@@ -26,6 +26,8 @@ from solver.version import SOLVER_SETTINGS
 
 CONTACT_WIDTHS_M: list[float] = list(SOLVER_SETTINGS["contact_widths_m"])  # type: ignore[call-overload]
 TOLERANCE = 1e-6
+# The multi-start runs on this grid; finer grids start from its optimum, interpolated.
+COARSE_NODES = 50
 MAX_ITER = 800
 DEFAULT_TIME_LIMIT_S = float(os.environ.get("STS_SOLVER_TIME_LIMIT_S", "300"))
 
@@ -156,10 +158,12 @@ class RawSolution:
     starts: list[StartRun] = field(default_factory=list)
     wall_s: float = 0.0
     compiled: bool = False
+    coarse_objectives: dict[str, float] = field(default_factory=dict)
 
     @property
     def objective_spread(self) -> float:
-        ok = [s.objective for s in self.starts if s.success]
+        """Relative spread of the multi-start's objectives (on the coarse grid when one was used)."""
+        ok = [s.objective for s in self.starts if s.success and s.name in STARTS]
         return (max(ok) - min(ok)) / abs(min(ok)) if len(ok) > 1 else 0.0
 
 
@@ -173,13 +177,66 @@ def solve_raw(
     time_limit_s: float = DEFAULT_TIME_LIMIT_S,
     starts: list[str] | None = None,
 ) -> RawSolution:
-    """All starts with continuation; raises SolveFailed when none converges."""
+    """Multi-start on the coarse grid, then the fine grid from the coarse optimum; raises SolveFailed.
+
+    Seeding every fine grid from the same coarse optimum keeps the answer in one basin of the seat-off
+    ripple, so results at 100 and 200 nodes belong together (grid convergence) and the fine solve is short.
+    """
+    t_start = time.perf_counter()
+    n = scenario_obj.num_nodes
+    if progress is not None:
+        progress = _monotone(progress)
+    if n <= COARSE_NODES:
+        return _multistart(scenario_obj, progress, time_limit_s, starts)
+    coarse = _multistart(scenario_obj.with_changes(num_nodes=COARSE_NODES), progress, time_limit_s, starts)
+    r_c, u_c = coarse.problem.views.split(coarse.w)
+    s_c = np.linspace(0.0, 1.0, COARSE_NODES + 1)
+    s_f = np.linspace(0.0, 1.0, n + 1)
+    r_f = np.column_stack([np.interp(s_f, s_c, col) for col in r_c.T])
+    u_f = np.column_stack([np.interp(s_f, s_c, col) for col in u_c.T])
+    prepared = prepare(n, time_limit_s)
+    seed = prepared.problem.views.join(r_f, u_f)
+    remaining = time_limit_s - (time.perf_counter() - t_start)
+    try:
+        fine = _multistart(scenario_obj, progress, remaining, ["refined"], seeds={"refined": seed}, first_width=-1)
+    except SolveFailed:
+        fine = _multistart(scenario_obj, progress, remaining, starts)
+        fine.starts = coarse.starts + fine.starts
+    else:
+        fine.starts = coarse.starts + fine.starts
+    fine.coarse_objectives = {r.name: r.objective for r in coarse.starts}
+    fine.wall_s = time.perf_counter() - t_start
+    return fine
+
+
+def _monotone(progress: ProgressFn) -> ProgressFn:
+    """Iterations and elapsed time counted across the coarse and the fine solves, as a client expects."""
+    state = {"offset": 0, "last": 0, "t0": time.perf_counter()}
+
+    def forward(info: dict[str, Any]) -> None:
+        if info["iteration"] < state["last"]:
+            state["offset"] += state["last"]
+        state["last"] = info["iteration"]
+        progress(dict(info, iteration=info["iteration"] + state["offset"], elapsed_s=time.perf_counter() - state["t0"]))
+
+    return forward
+
+
+def _multistart(
+    scenario_obj: Any,
+    progress: ProgressFn | None,
+    time_limit_s: float,
+    starts: list[str] | None,
+    seeds: dict[str, np.ndarray] | None = None,
+    first_width: int = 0,
+) -> RawSolution:
+    """Each start through the contact continuation (from width index first_width on)."""
     n = scenario_obj.num_nodes
     prepared = prepare(n, time_limit_s)
     lbg, ubg = prepared.problem.constraint_bounds()
     t_start = time.perf_counter()
     iterations = 0
-    names = starts or list(STARTS)
+    names = list(seeds) if seeds else (starts or list(STARTS))
     stage_total = len(names) * len(CONTACT_WIDTHS_M)
     stage_index = 0
 
@@ -200,13 +257,14 @@ def solve_raw(
 
     prepared.listener.target = on_iteration
     runs: list[StartRun] = []
-    conds = [conditions_for(scenario_obj, eps) for eps in CONTACT_WIDTHS_M]
+    widths = CONTACT_WIDTHS_M[first_width:]
+    conds = [conditions_for(scenario_obj, eps) for eps in widths]
     try:
         for name in names:
             stages: list[StageRun] = []
-            w = guess(conds[0], STARTS[name], CONTACT_WIDTHS_M[0])
+            w = seeds[name] if seeds else guess(conds[0], STARTS[name], widths[0])
             lam_x = lam_g = None
-            for si, (eps, cond) in enumerate(zip(CONTACT_WIDTHS_M, conds, strict=True)):
+            for si, (eps, cond) in enumerate(zip(widths, conds, strict=True)):
                 remaining = time_limit_s - (time.perf_counter() - t_start)
                 if remaining <= 0:
                     raise SolveFailed("timed_out", f"time limit of {time_limit_s:g} s reached before start {name}")

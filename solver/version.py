@@ -7,6 +7,7 @@ SOLVER_SETTINGS: dict[str, object] = {
     "transcription": "dmoc-midpoint",
     "contact_widths_m": [0.004, 0.0005],
     "starts": ["hold35", "hold25", "hold10"],
+    "coarse_nodes": 50,
     "tol": 1e-8,
     "torque_rate_weight_s2": 0.01,
 }

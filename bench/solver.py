@@ -1,0 +1,115 @@
+"""Solver benchmark: per node count, the first solve in a fresh process and repeated solves in a warm one.
+
+    python bench/solver.py              # node counts 50 100 200 400, then the paper's experiment set
+    python bench/solver.py --nodes 100 --repeats 5 --no-paper
+
+Every figure of one run is measured side by side on this machine; ratios are printed against 100 nodes.
+A fresh process is a subprocess (the compiled NLP cached on disk, as after a worker's first start).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import time
+
+PAPER = (
+    [{"duration_s": d} for d in (1.0, 1.3, 1.8, 2.3)]
+    + [{"knee_effort_weight": w} for w in (5.0, 20.0)]
+    + [{"seat_height_pct": h} for h in (80.0, 120.0)]
+    + [{"trunk_flexion_deg": 30.0}]
+)
+
+
+def _one(fields: dict) -> dict:
+    from solver.api import solve
+    from solver.scenario import Scenario
+
+    t0 = time.perf_counter()
+    sol = solve(Scenario(**fields))
+    wall = time.perf_counter() - t0
+    stages = sol.raw.starts
+    iters = sum(st.iterations for run in stages for st in run.stages)
+    return {"wall_s": wall, "iterations": iters, "objective": sol.raw.chosen.objective}
+
+
+def fresh(nodes: int) -> dict:
+    """Import, prepare and solve in a new interpreter; reports its own phases."""
+    code = (
+        "import time, json; t0 = time.perf_counter();"
+        "from solver.solve import prepare; from solver.solve import COARSE_NODES;"
+        f"p = prepare({nodes}); c = prepare(COARSE_NODES) if {nodes} > COARSE_NODES else p; t1 = time.perf_counter();"
+        "import bench.solver as b;"
+        f"r = b._one({{'num_nodes': {nodes}}}); t2 = time.perf_counter();"
+        "print(json.dumps({'import_prepare_s': t1 - t0, 'solve_s': r['wall_s'], 'total_s': t2 - t0}))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def evaluation_share(nodes: int) -> float:
+    """Share of IPOPT's wall time spent in function evaluations, on one cold stage of the default scenario."""
+    from solver.conditions import conditions_for
+    from solver.guess import STARTS, guess
+    from solver.scenario import Scenario
+    from solver.solve import prepare
+
+    prep = prepare(nodes)
+    cond = conditions_for(Scenario(num_nodes=nodes), 0.004)
+    lbg, ubg = prep.problem.constraint_bounds()
+    t0 = time.perf_counter()
+    prep.cold(x0=guess(cond, STARTS["hold35"], 0.004), p=cond.params(0.004), lbx=cond.lbx, ubx=cond.ubx, lbg=lbg, ubg=ubg)
+    total = time.perf_counter() - t0
+    stats = prep.cold.stats()
+    evals = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_"))
+    return evals / total
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--nodes", type=int, nargs="*", default=[50, 100, 200, 400])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--no-paper", action="store_true")
+    args = ap.parse_args()
+    from solver.solve import prepare
+
+    rows = []
+    for n in args.nodes:
+        t0 = time.perf_counter()
+        prepare(n)
+        build = time.perf_counter() - t0
+        first = fresh(n)
+        warm = [_one({"num_nodes": n}) for _ in range(args.repeats)]
+        rows.append(
+            {
+                "nodes": n,
+                "build_or_load_s": build,
+                "fresh_total_s": first["total_s"],
+                "fresh_solve_s": first["solve_s"],
+                "warm_median_s": statistics.median(r["wall_s"] for r in warm),
+                "iterations": warm[0]["iterations"],
+                "eval_share": evaluation_share(n),
+                "objective": warm[0]["objective"],
+            }
+        )
+    base = next((r for r in rows if r["nodes"] == 100), rows[0])
+    print(f"{'nodes':>5} {'build/load s':>12} {'fresh total s':>13} {'fresh solve s':>13} {'warm median s':>13} "
+          f"{'x vs 100':>8} {'IPOPT iters':>11} {'eval share':>10} {'objective':>10}")
+    for r in rows:
+        print(f"{r['nodes']:>5} {r['build_or_load_s']:>12.3f} {r['fresh_total_s']:>13.2f} {r['fresh_solve_s']:>13.2f} "
+              f"{r['warm_median_s']:>13.2f} {r['warm_median_s'] / base['warm_median_s']:>8.2f} {r['iterations']:>11} "
+              f"{100 * r['eval_share']:>9.0f}% {r['objective']:>10.1f}")
+    if not args.no_paper:
+        t0 = time.perf_counter()
+        results = [(f, _one(dict(f, num_nodes=100))) for f in PAPER]
+        total = time.perf_counter() - t0
+        print(f"paper experiment set, {len(PAPER)} distinct scenarios at 100 nodes: {total:.1f} s end to end")
+        for f, r in results:
+            print(f"  {json.dumps(f):<32} {r['wall_s']:6.2f} s  {r['iterations']:5d} iterations  J {r['objective']:.1f}")
+
+
+if __name__ == "__main__":
+    main()
