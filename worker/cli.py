@@ -1,9 +1,15 @@
-"""The `sts` command. `sts solve` runs the solver in this process (no server needed)."""
+"""The `sts` command.
+
+- `sts solve` runs the solver in this process (no server needed);
+- `sts serve` brings the whole service up on this machine (Redis unless STS_REDIS_URL is set, workers, the API);
+- `sts worker` starts workers that join an existing Redis (STS_REDIS_URL): how to scale out to more machines.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from typing import Any
 
@@ -84,6 +90,25 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_worker(args: argparse.Namespace) -> int:
+    if args.redis_url:
+        os.environ["STS_REDIS_URL"] = args.redis_url
+    count = args.count or os.cpu_count() or 1
+    if count == 1:
+        from worker.runner import run_worker
+
+        return run_worker(prepare=not args.no_prepare, burst=args.burst)
+    from worker.serve import workers_only
+
+    return workers_only(count, prepare=not args.no_prepare)
+
+
+def _cmd_serve(args: argparse.Namespace) -> int:
+    from worker.serve import serve
+
+    return serve(args.host, args.port, args.workers or os.cpu_count() or 1, data_dir=args.data_dir)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sts", description="Sit-to-stand optimal control.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -91,6 +116,22 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_flags(p_solve)
     p_solve.add_argument("--output", "-o", default=None, help="write the result JSON to this file")
     p_solve.set_defaults(func=_cmd_solve)
+
+    p_serve = sub.add_parser("serve", help="run the whole service here: Redis, workers and the API")
+    p_serve.add_argument("--host", default="127.0.0.1", help="address the API listens on (default 127.0.0.1)")
+    p_serve.add_argument("--port", type=int, default=8000, help="API port (default 8000)")
+    p_serve.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    p_serve.add_argument("--data-dir", default=None,
+                         help="keep the private Redis's data (AOF) here; default: ephemeral, in a temporary dir")
+    p_serve.set_defaults(func=_cmd_serve)
+
+    p_worker = sub.add_parser("worker", help="start workers that join an existing Redis (STS_REDIS_URL)")
+    p_worker.add_argument("--redis-url", default=None, help="Redis to join (default: STS_REDIS_URL)")
+    p_worker.add_argument("--count", type=int, default=1, help="worker processes (0 = one per core; default 1)")
+    p_worker.add_argument("--burst", action="store_true", help="exit when the queue is empty")
+    p_worker.add_argument("--no-prepare", action="store_true",
+                          help="do not build the default node count at start")
+    p_worker.set_defaults(func=_cmd_worker)
     return parser
 
 

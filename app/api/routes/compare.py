@@ -1,0 +1,49 @@
+"""/compare: Plotly figures overlaying several finished solves."""
+
+from __future__ import annotations
+
+import json
+from typing import Annotated
+
+from fastapi import APIRouter, Query
+
+from app import solves
+from app.api.responses import INVALID, NOT_FINISHED, NOT_FOUND, UNAVAILABLE
+from app.deps import RedisDep, SettingsDep
+from app.errors import Problem
+from app.figures import compare_figures
+from app.schemas import ComparePublic
+
+router = APIRouter(tags=["compare"])
+
+
+@router.get(
+    "/compare",
+    response_model=ComparePublic,
+    summary="Figures comparing finished solves",
+    description="Plotly figure JSON for joint torques (N·m and N·m/kg), joint angles, angular velocities, GRF "
+    "(N and BW), seat force and the centre of mass path; x axis % of the movement, phase events marked, legend "
+    "from the labels (HTML-escaped).",
+    responses={404: NOT_FOUND, 409: NOT_FINISHED, 422: INVALID, 503: UNAVAILABLE},
+)
+def compare(
+    ids: Annotated[str, Query(description="comma-separated solve ids", examples=["a1b2...,c3d4..."])],
+    conn: RedisDep,
+    settings: SettingsDep,
+) -> ComparePublic:
+    wanted = list(dict.fromkeys(i.strip() for i in ids.split(",") if i.strip()))
+    if not wanted or len(wanted) > settings.compare_max_ids:
+        raise Problem(422, "Invalid request", f"ids must list 1 to {settings.compare_max_ids} solve ids",
+                      slug="validation", errors=[{"field": "ids", "value": ids,
+                                                  "message": f"ids must list 1 to {settings.compare_max_ids} "
+                                                             f"comma-separated solve ids, got {len(wanted)}"}])
+    results = []
+    for sid in wanted:
+        st = solves.state(conn, sid)
+        if st is None:
+            raise Problem(404, "Unknown solve", f"no solve with id {sid}", slug="not-found")
+        if st.result_raw is None:
+            raise Problem(409, "Solve not finished", f"solve {sid} is {st.status}", slug="not-finished",
+                          solve_status=st.status, solve_id=sid)
+        results.append(json.loads(st.result_raw))
+    return ComparePublic.model_validate(compare_figures(results))

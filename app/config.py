@@ -1,0 +1,45 @@
+"""The API's settings, from the environment (prefix STS_), in one class; the one place their defaults live."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+from pydantic import Field, model_validator
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+from worker.store import DEFAULT_REDIS_URL, QUEUE_NAME
+
+
+class Settings(BaseSettings):
+    model_config = SettingsConfigDict(env_prefix="STS_", extra="ignore")
+
+    redis_url: str = DEFAULT_REDIS_URL
+    queue_name: str = QUEUE_NAME
+    redis_timeout_s: float = Field(1.0, gt=0, description="socket connect/read timeout: a dead Redis answers 503 fast")
+    # RQ's job timeout (work-horse kill) and the solver's time limit sent with each job. IPOPT's limit is per
+    # stage, so a solve can take up to ~2 x the limit; the rest covers a first compile for a new node count.
+    job_timeout_s: int = Field(900, gt=0)
+    solver_time_limit_s: float = Field(300.0, gt=0)
+    job_result_ttl_s: int = Field(3600, description="RQ's own job result; the result itself lives in sts:result:{id}")
+    job_failure_ttl_s: int = Field(86400, description="how long a failed job record is kept (resubmission requeues)")
+    max_body_bytes: int = Field(16384, gt=0)
+    retry_after_s: int = Field(2, ge=1, description="Retry-After on 202 answers")
+    unavailable_retry_after_s: int = Field(5, ge=1, description="Retry-After on 503 answers")
+    sse_poll_interval_s: float = Field(0.2, gt=0)
+    sse_max_duration_s: float = Field(1800.0, gt=0)
+    sse_keepalive_s: float = Field(15.0, gt=0)
+    compare_max_ids: int = Field(12, ge=1)
+
+    @model_validator(mode="after")
+    def _time_limit_below_job_timeout(self) -> Settings:
+        if 2 * self.solver_time_limit_s + 30 > self.job_timeout_s:
+            raise ValueError(
+                f"STS_SOLVER_TIME_LIMIT_S = {self.solver_time_limit_s:g} s must stay below RQ's job timeout: "
+                f"2 x limit + 30 s must be <= STS_JOB_TIMEOUT_S = {self.job_timeout_s} s"
+            )
+        return self
+
+
+@lru_cache
+def get_settings() -> Settings:
+    return Settings()

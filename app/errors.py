@@ -1,0 +1,163 @@
+"""RFC 9457 problem details: the exceptions the routes raise, the handlers that render them, the body-size limit."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import redis.exceptions
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.responses import Response
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from app.config import get_settings
+
+PROBLEM_JSON = "application/problem+json"
+TYPE_BASE = "https://sts-optimizer.example/problems/"
+
+
+class Problem(Exception):
+    """Raise from a route to answer with a problem+json."""
+
+    def __init__(self, status: int, title: str, detail: str | None = None, *, slug: str | None = None,
+                 headers: dict[str, str] | None = None, **extra: Any) -> None:
+        super().__init__(detail or title)
+        self.status, self.title, self.detail, self.slug = status, title, detail, slug
+        self.headers = headers or {}
+        self.extra = extra
+
+
+def problem_response(status: int, title: str, detail: str | None = None, *, slug: str | None = None,
+                     instance: str | None = None, headers: dict[str, str] | None = None,
+                     **extra: Any) -> Response:
+    body: dict[str, Any] = {
+        "type": TYPE_BASE + slug if slug else "about:blank",
+        "title": title,
+        "status": status,
+    }
+    if detail is not None:
+        body["detail"] = detail
+    if instance is not None:
+        body["instance"] = instance
+    body.update(extra)
+    return Response(json.dumps(body, allow_nan=False), status_code=status, media_type=PROBLEM_JSON,
+                    headers=headers)
+
+
+def _json_safe(v: Any) -> Any:
+    if isinstance(v, float) and not math.isfinite(v):
+        return "NaN" if math.isnan(v) else ("Infinity" if v > 0 else "-Infinity")
+    if isinstance(v, dict):
+        return {str(k): _json_safe(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_json_safe(x) for x in v]
+    if v is None or isinstance(v, bool | int | float | str):
+        return v
+    return repr(v)
+
+
+def field_errors(errors: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """pydantic/FastAPI errors -> [{field, message, value}], messages reused from the Scenario validators."""
+    out = []
+    for err in errors:
+        loc = [str(p) for p in err.get("loc", ())]
+        if loc and loc[0] in ("body", "query", "path"):
+            loc = loc[1:]
+        field = ".".join(loc) or "body"
+        msg = str(err.get("msg", "invalid")).removeprefix("Value error, ")
+        value = err.get("input")
+        kind = err.get("type")
+        if kind == "extra_forbidden":
+            msg = f"{field} is not a scenario field (value {json.dumps(_json_safe(value))}); unknown fields are rejected"
+        elif kind == "json_invalid":
+            field = "body"
+            msg = f"the body is not valid JSON: {err.get('ctx', {}).get('error', msg)}"
+            value = None
+        elif kind == "model_attributes_type" or (kind or "").endswith("_type") and field == "body":
+            msg = f"the body must be a JSON object of scenario fields, got {type(value).__name__}"
+        elif not msg.startswith(field) and field != "body":
+            msg = f"{field}: {msg}"
+        out.append({"field": field, "message": msg, "value": _json_safe(value)})
+    return out
+
+
+async def _validation_handler(request: Request, exc: RequestValidationError) -> Response:
+    errs = field_errors(list(exc.errors()))
+    detail = "; ".join(e["message"] for e in errs)
+    return problem_response(422, "Invalid scenario" if request.method == "POST" else "Invalid request", detail,
+                            slug="validation", instance=request.url.path, errors=errs)
+
+
+async def _problem_handler(request: Request, exc: Problem) -> Response:
+    return problem_response(exc.status, exc.title, exc.detail, slug=exc.slug, instance=request.url.path,
+                            headers=exc.headers, **exc.extra)
+
+
+async def _http_handler(request: Request, exc: StarletteHTTPException) -> Response:
+    titles = {404: "Not found", 405: "Method not allowed", 413: "Request body too large"}
+    return problem_response(exc.status_code, titles.get(exc.status_code, "HTTP error"), str(exc.detail),
+                            instance=request.url.path, headers=getattr(exc, "headers", None))
+
+
+async def _redis_down_handler(request: Request, exc: Exception) -> Response:
+    retry = get_settings().unavailable_retry_after_s
+    return problem_response(503, "Service unavailable", f"the queue and cache (Redis) cannot be reached: {exc}",
+                            slug="redis-unavailable", instance=request.url.path,
+                            headers={"Retry-After": str(retry)})
+
+
+def install_error_handlers(app: FastAPI) -> None:
+    app.add_exception_handler(RequestValidationError, _validation_handler)  # type: ignore[arg-type]
+    app.add_exception_handler(Problem, _problem_handler)  # type: ignore[arg-type]
+    app.add_exception_handler(StarletteHTTPException, _http_handler)  # type: ignore[arg-type]
+    for exc_type in (redis.exceptions.ConnectionError, redis.exceptions.TimeoutError):
+        app.add_exception_handler(exc_type, _redis_down_handler)
+    app.add_middleware(BodyLimitMiddleware, max_bytes=get_settings().max_body_bytes)
+
+
+class BodyLimitMiddleware:
+    """413 for bodies over max_bytes, by Content-Length or by counting a streamed body."""
+
+    def __init__(self, app: ASGIApp, max_bytes: int) -> None:
+        self.app, self.max_bytes = app, max_bytes
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http" or scope["method"] in ("GET", "HEAD", "OPTIONS"):
+            await self.app(scope, receive, send)
+            return
+        too_large = problem_response(413, "Request body too large",
+                                     f"the body may have at most {self.max_bytes} bytes", slug="too-large",
+                                     instance=scope.get("path"))
+        for name, value in scope.get("headers", []):
+            if name == b"content-length" and value.isdigit() and int(value) > self.max_bytes:
+                await too_large(scope, receive, send)
+                return
+        # Read the (small) body up front, counting; replay it to the app.
+        chunks: list[bytes] = []
+        size = 0
+        more = True
+        while more:
+            message = await receive()
+            if message["type"] != "http.request":
+                break
+            chunk = message.get("body", b"")
+            size += len(chunk)
+            if size > self.max_bytes:
+                await too_large(scope, receive, send)
+                return
+            chunks.append(chunk)
+            more = message.get("more_body", False)
+        body = b"".join(chunks)
+        sent = False
+
+        async def replay() -> Message:
+            nonlocal sent
+            if not sent:
+                sent = True
+                return {"type": "http.request", "body": body, "more_body": False}
+            return await receive()
+
+        await self.app(scope, replay, send)

@@ -1,0 +1,38 @@
+"""The FastAPI application: settings, one Redis client, error handling, the routers. Nothing else lives here."""
+
+from __future__ import annotations
+
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI
+from redis import Redis
+
+from app.api.router import api_router
+from app.api.routes import pages
+from app.config import get_settings
+from app.errors import install_error_handlers
+from app.openapi import install_openapi
+from solver.version import MODEL_VERSION
+
+
+@asynccontextmanager
+async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+    s = get_settings()
+    app.state.redis = Redis.from_url(s.redis_url, socket_timeout=s.redis_timeout_s,
+                                     socket_connect_timeout=s.redis_timeout_s, health_check_interval=10)
+    yield
+    app.state.redis.close()
+
+
+app = FastAPI(
+    title="STS Optimizer",
+    version=MODEL_VERSION,
+    description="Sit-to-stand optimal control as an API: submit a scenario, follow the solve, read the result. "
+    "Errors are RFC 9457 application/problem+json.",
+    lifespan=lifespan,
+)
+install_error_handlers(app)
+install_openapi(app)
+app.include_router(api_router)
+app.include_router(pages.router)

@@ -1,0 +1,120 @@
+"""Request and response schemas, in families: ...Create (what a client sends), ...Public (what the API answers)."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from solver.scenario import Scenario
+
+SolveStatus = Literal["queued", "started", "finished", "failed"]
+
+
+class ScenarioCreate(Scenario):
+    """A sit-to-stand scenario. Every field is optional (defaults below); unknown fields, NaN, infinities,
+    booleans and out-of-range values are rejected with a 422 naming the field, the value and the allowed range."""
+
+    model_config = ConfigDict(
+        title="ScenarioCreate",
+        json_schema_extra={
+            "examples": [
+                {},
+                {"duration_s": 1.3, "seat_height_pct": 80, "knee_effort_weight": 5, "label": "low seat, weak knee"},
+                {"trunk_flexion_deg": 30, "body_mass_kg": 82, "body_height_m": 1.80, "num_nodes": 100},
+            ]
+        },
+    )
+
+
+class ProgressPublic(BaseModel):
+    iteration: int = Field(description="IPOPT iterations so far, summed over all stages and starts")
+    objective: float | None = Field(None, description="objective of the current iterate")
+    constraint_violation: float | None = Field(None, description="max constraint violation of the current iterate")
+    elapsed_s: float = Field(description="seconds since the solve started")
+    stage: int | None = Field(None, description="current stage (start x contact width), 1-based")
+    stages: int | None = Field(None, description="number of stages")
+
+
+class SolveErrorPublic(BaseModel):
+    kind: str = Field(description="infeasible, did_not_converge, timed_out, or worker_error")
+    message: str
+    solver_status: str | None = Field(None, description="IPOPT's own return status text, when it gave one")
+
+
+class SolveLinksPublic(BaseModel):
+    self: str
+    events: str
+    csv: str
+
+
+class SolvePublic(BaseModel):
+    """A solve: its status, live progress while running, the result when finished, the error when failed."""
+
+    id: str = Field(description="the cache key: sha256 of the canonical scenario, model version and solver settings")
+    status: SolveStatus
+    progress: ProgressPublic | None = None
+    error: SolveErrorPublic | None = None
+    result: dict[str, Any] | None = Field(
+        None,
+        description=(
+            "the result (finished only): time_s, time_pct; per joint angle_deg (anatomical: flexion positive, "
+            "ankle dorsiflexion positive), angular_velocity_deg_s, torque_Nm (extensor positive), "
+            "torque_Nm_per_kg; link_angle_deg; com_m {x, y}; seat_force_N/_bw and grf_N/_bw {x, y}; cop_x_m; "
+            "phases {seat_off, max_dorsiflexion, end_of_extension: {t_s, pct}}; peaks; solver {status, "
+            "iterations, objective, max_dynamics_residual_Nm, wall_time_s, casadi_version, ipopt_version, "
+            "model_version}; scenario; scenario_id; label"
+        ),
+    )
+    links: SolveLinksPublic
+
+
+class FieldErrorPublic(BaseModel):
+    field: str = Field(description="the field, dotted for nested locations; 'body' for the whole body")
+    message: str = Field(description="names the field, the value and the allowed range")
+    value: Any = Field(None, description="the value sent (non-finite numbers as the strings 'NaN', 'Infinity')")
+
+
+class ProblemPublic(BaseModel):
+    """RFC 9457 problem details (application/problem+json)."""
+
+    model_config = ConfigDict(extra="allow")
+
+    type: str = "about:blank"
+    title: str
+    status: int
+    detail: str | None = None
+    instance: str | None = None
+
+
+class ValidationProblemPublic(ProblemPublic):
+    errors: list[FieldErrorPublic]
+
+
+class PresetPublic(BaseModel):
+    name: str
+    title: str
+    varies: str = Field(description="the scenario field this experiment varies")
+    values: list[float]
+    scenarios: list[dict[str, Any]] = Field(description="ready ScenarioCreate bodies, labelled")
+
+
+class PresetsPublic(BaseModel):
+    presets: list[PresetPublic]
+
+
+class HealthPublic(BaseModel):
+    status: Literal["ok"]
+    redis: dict[str, Any]
+    queue: dict[str, Any]
+    workers: dict[str, Any]
+    model_version: str
+
+
+class ComparePublic(BaseModel):
+    ids: list[str]
+    labels: list[str] = Field(description="legend names, HTML-escaped")
+    figures: dict[str, dict[str, Any]] = Field(
+        description="Plotly figure JSON (data, layout) by name: torque_Nm, torque_Nm_per_kg, angle_deg, "
+        "angular_velocity_deg_s, grf_N, grf_bw, com_m, seat_force_N; x axis % of the movement, phase events marked"
+    )

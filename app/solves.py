@@ -1,0 +1,152 @@
+"""Solves: submit (cache hit, dedupe, enqueue), look up status/progress/result. Redis and RQ, no solver code.
+
+Deduplication: the job id is the scenario id, enqueued with RQ's `unique=True` (atomic in Redis: of many identical
+concurrent submissions exactly one creates the job, the others get DuplicateJobError and join it). A failed id is
+deleted and requeued under a short SET NX lock, so concurrent resubmissions of a failed id also make one job.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from typing import Any
+
+from redis import Redis
+from rq import Queue
+from rq.exceptions import DuplicateJobError, NoSuchJobError
+from rq.job import Job, JobStatus
+from rq.serializers import JSONSerializer
+
+from app.config import Settings
+from app.schemas import ScenarioCreate
+from worker import store
+
+API_PREFIX = "/api/v1"
+_QUEUED = {JobStatus.QUEUED, JobStatus.CREATED, JobStatus.DEFERRED, JobStatus.SCHEDULED, JobStatus.READY_TO_ENQUEUE,
+           JobStatus.RATE_LIMITED}
+_FAILED = {JobStatus.FAILED, JobStatus.STOPPED, JobStatus.CANCELED}
+
+
+def links(sid: str) -> dict[str, str]:
+    base = f"{API_PREFIX}/solves/{sid}"
+    return {"self": base, "events": f"{base}/events", "csv": f"{base}/result.csv"}
+
+
+@dataclass
+class SolveState:
+    """What is known about one id. `result_raw` is the stored result JSON, passed on unparsed."""
+
+    id: str
+    status: str
+    progress: dict[str, Any] | None = None
+    error: dict[str, Any] | None = None
+    result_raw: bytes | None = None
+
+    def public_json(self) -> bytes:
+        """The SolvePublic body, built around the stored result without parsing it (the cache-hit fast path)."""
+        head: dict[str, Any] = {"id": self.id, "status": self.status, "progress": self.progress,
+                                "error": self.error, "links": links(self.id)}
+        text = json.dumps(head, allow_nan=False, separators=(",", ":"))
+        if self.result_raw is None:
+            return (text[:-1] + ',"result":null}').encode()
+        return text[:-1].encode() + b',"result":' + self.result_raw + b"}"
+
+    def public_events_status(self) -> dict[str, Any]:
+        return {"id": self.id, "status": self.status, "progress": self.progress, "error": self.error,
+                "links": links(self.id)}
+
+
+def queue_for(conn: Redis, settings: Settings) -> Queue:
+    return Queue(settings.queue_name, connection=conn, serializer=JSONSerializer)
+
+
+def _fetch_job(conn: Redis, sid: str) -> Job | None:
+    try:
+        return Job.fetch(sid, connection=conn, serializer=JSONSerializer)
+    except NoSuchJobError:
+        return None
+
+
+def _job_error(job: Job) -> dict[str, Any]:
+    text = None
+    try:
+        latest = job.latest_result()
+        text = getattr(latest, "exc_string", None) if latest is not None else None
+    except Exception:
+        text = None
+    last_line = (text or "").strip().splitlines()[-1:] or ["the job failed without a solver report"]
+    return {"kind": "worker_error", "message": last_line[0][:500], "solver_status": None}
+
+
+def state(conn: Redis, sid: str) -> SolveState | None:
+    """The id's state, or None when nothing is known about it."""
+    raw, progress = store.read_result_and_progress(conn, sid)
+    if raw is not None:
+        return SolveState(sid, "finished", progress=progress, result_raw=raw)
+    job = _fetch_job(conn, sid)
+    failure = store.read_failure(conn, sid)
+    if job is None:
+        return SolveState(sid, "failed", progress=progress, error=failure) if failure is not None else None
+    status = job.get_status(refresh=False)
+    if status in _FAILED:
+        return SolveState(sid, "failed", progress=progress, error=failure or _job_error(job))
+    if status == JobStatus.FINISHED:
+        raw, progress = store.read_result_and_progress(conn, sid)  # written before the job finished
+        if raw is not None:
+            return SolveState(sid, "finished", progress=progress, result_raw=raw)
+        return SolveState(sid, "failed", progress=progress,
+                          error={"kind": "worker_error", "message": "the job finished but stored no result",
+                                 "solver_status": None})
+    if status == JobStatus.STARTED:
+        return SolveState(sid, "started", progress=progress)
+    return SolveState(sid, "queued", progress=None)
+
+
+def _enqueue(queue: Queue, scenario: ScenarioCreate, sid: str, settings: Settings) -> Job:
+    return queue.enqueue_call(
+        store.TASK,
+        kwargs={"scenario": scenario.model_dump(mode="json"), "time_limit_s": settings.solver_time_limit_s},
+        timeout=settings.job_timeout_s,
+        result_ttl=settings.job_result_ttl_s,
+        failure_ttl=settings.job_failure_ttl_s,
+        description=f"solve {sid[:12]} {scenario.label or ''}".strip(),
+        job_id=sid,
+        unique=True,
+    )
+
+
+def submit(conn: Redis, scenario: ScenarioCreate, settings: Settings) -> tuple[bool, SolveState]:
+    """(cache_hit, state). Enqueues at most one job per id, however many submit at once."""
+    sid = scenario.scenario_id()
+    raw, progress = store.read_result_and_progress(conn, sid)
+    if raw is not None:
+        return True, SolveState(sid, "finished", progress=progress, result_raw=raw)
+    queue = queue_for(conn, settings)
+    try:
+        if store.read_failure(conn, sid) is not None and _fetch_job(conn, sid) is None:
+            store.clear_attempt(conn, sid)  # an old failure whose job record expired: start afresh
+        _enqueue(queue, scenario, sid, settings)
+        return False, SolveState(sid, "queued")
+    except DuplicateJobError:
+        pass
+    current = state(conn, sid)
+    if current is not None and current.status == "failed":
+        # Resubmission of a failed id: delete and requeue, one client at a time.
+        if conn.set(store.resubmit_lock_key(sid), "1", nx=True, ex=10):
+            try:
+                current = state(conn, sid)
+                if current is not None and current.status == "failed":
+                    job = _fetch_job(conn, sid)
+                    if job is not None:
+                        job.delete()
+                    store.clear_attempt(conn, sid)
+                    try:
+                        _enqueue(queue, scenario, sid, settings)
+                    except DuplicateJobError:
+                        pass
+            finally:
+                conn.delete(store.resubmit_lock_key(sid))
+        current = state(conn, sid)
+    if current is None:  # the job vanished between the two looks (deleted by a resubmitter): it is queued again
+        current = SolveState(sid, "queued")
+    return current.status == "finished", current

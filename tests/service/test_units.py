@@ -1,0 +1,66 @@
+"""Narrow unit tests: progress throttling, the time-limit rule, settings validation, CSV columns."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from worker.progress import ProgressWriter
+from worker.settings import WorkerSettings
+from worker.tasks import effective_time_limit_s
+
+
+class _FakeRedis:
+    def __init__(self) -> None:
+        self.sets: list[tuple[str, str]] = []
+
+    def set(self, key, value, ex=None):
+        self.sets.append((key, value))
+
+
+def test_progress_writer_throttles_and_always_writes_the_last():
+    now = [0.0]
+    conn = _FakeRedis()
+    w = ProgressWriter(conn, "abc", interval_s=0.2, clock=lambda: now[0])  # type: ignore[arg-type]
+    for i in range(1, 101):  # 100 iterations over 1 s
+        w({"iteration": i, "objective": float(i), "constraint_violation": 0.1, "elapsed_s": now[0]})
+        now[0] += 0.01
+    w.flush()
+    iterations = [json.loads(v)["iteration"] for _, v in conn.sets]
+    assert iterations[0] == 1 and iterations[-1] == 100
+    assert 5 <= len(iterations) <= 7
+    assert all(k == "sts:progress:abc" for k, _ in conn.sets)
+
+
+def test_progress_writer_makes_non_finite_numbers_json_safe():
+    conn = _FakeRedis()
+    w = ProgressWriter(conn, "x", interval_s=0.0)  # type: ignore[arg-type]
+    w({"iteration": 1, "objective": float("inf"), "constraint_violation": float("nan")})
+    assert json.loads(conn.sets[0][1]) == {"iteration": 1, "objective": None, "constraint_violation": None}
+
+
+def test_time_limit_stays_below_the_job_timeout():
+    s = WorkerSettings(solver_time_limit_s=300, timeout_margin_s=30)
+    assert effective_time_limit_s(None, s, None) == 300
+    assert effective_time_limit_s(10, s, 900) == 10
+    assert effective_time_limit_s(None, s, 330) == 150  # 2 x 150 + 30 = 330
+    assert effective_time_limit_s(1000, s, 900) == 300
+
+
+def test_api_settings_refuse_a_time_limit_above_the_job_timeout():
+    from app.config import Settings
+
+    with pytest.raises(ValueError, match="below RQ's job timeout"):
+        Settings(solver_time_limit_s=500, job_timeout_s=900)
+    assert Settings(solver_time_limit_s=300, job_timeout_s=900).job_timeout_s == 900
+
+
+def test_field_errors_strip_the_pydantic_prefix_and_keep_non_finite_values_json_safe():
+    from app.errors import field_errors
+
+    errs = field_errors([{"loc": ("body", "duration_s"), "type": "value_error", "input": float("nan"),
+                          "msg": "Value error, duration_s = nan is not a finite number; allowed 0.8 to 4 s"}])
+    assert errs == [{"field": "duration_s", "value": "NaN",
+                     "message": "duration_s = nan is not a finite number; allowed 0.8 to 4 s"}]
+    json.dumps(errs, allow_nan=False)

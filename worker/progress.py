@@ -1,0 +1,61 @@
+"""Progress of a running solve, written to Redis while IPOPT iterates (throttled, the last one always written)."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from redis import Redis
+
+from worker import store
+
+
+class ProgressWriter:
+    """The `progress` callable for solver.api.solve: keeps at most one write per `interval_s`.
+
+    Called from the solving thread at every IPOPT iteration; `flush()` writes the last report if it was held back.
+    """
+
+    def __init__(self, conn: Redis, scenario_id: str, interval_s: float = 0.15, ttl_s: int | None = 86400,
+                 clock=time.monotonic) -> None:
+        self.conn = conn
+        self.scenario_id = scenario_id
+        self.interval_s = interval_s
+        self.ttl_s = ttl_s
+        self.clock = clock
+        self.writes = 0
+        self._last_write = float("-inf")
+        self._pending: dict[str, Any] | None = None
+
+    def __call__(self, report: dict[str, Any]) -> None:
+        self._pending = {k: _plain(v) for k, v in report.items()}
+        now = self.clock()
+        if now - self._last_write >= self.interval_s:
+            self._write(now)
+
+    def flush(self) -> None:
+        if self._pending is not None:
+            self._write(self.clock())
+
+    def _write(self, now: float) -> None:
+        assert self._pending is not None
+        try:
+            store.write_progress(self.conn, self.scenario_id, self._pending, self.ttl_s)
+            self.writes += 1
+        except Exception:  # progress is best effort: a Redis hiccup must not fail the solve
+            pass
+        self._pending = None
+        self._last_write = now
+
+
+def _plain(v: Any) -> Any:
+    """Numbers as JSON-safe Python floats/ints (IPOPT may report inf/nan objective early on)."""
+    if isinstance(v, bool) or v is None or isinstance(v, str):
+        return v
+    if isinstance(v, int):
+        return v
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return str(v)
+    return f if f == f and f not in (float("inf"), float("-inf")) else None

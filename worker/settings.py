@@ -1,0 +1,30 @@
+"""The worker's settings, from the environment (prefix STS_); the one place their defaults live."""
+
+from __future__ import annotations
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+from worker.store import DEFAULT_REDIS_URL, QUEUE_NAME
+
+
+class WorkerSettings(BaseSettings):
+    model_config = SettingsConfigDict(env_prefix="STS_", extra="ignore")
+
+    redis_url: str = DEFAULT_REDIS_URL
+    queue_name: str = QUEUE_NAME
+    # The worker's own cap on IPOPT's wall time per stage; the job may ask for less (the API passes its limit),
+    # and the task keeps it below the job's RQ timeout in any case.
+    solver_time_limit_s: float = Field(300.0, gt=0)
+    # Margin kept between the solver's worst case and RQ's job timeout (post-processing, a first compile).
+    timeout_margin_s: float = Field(30.0, ge=0)
+    progress_interval_s: float = Field(0.15, gt=0, description="at most one progress write per interval")
+    progress_ttl_s: int = 86400
+    failure_ttl_s: int = 86400
+    result_ttl_s: int = Field(0, ge=0, description="0 = results never expire (they are the cache)")
+    # Liveness: a worker that stops heart-beating for worker_ttl_s is dead; its job is then abandoned and found
+    # by the maintenance pass. The heartbeat runs in the parent while the work horse solves.
+    worker_ttl_s: int = 35
+    job_monitoring_interval_s: int = 10
+    maintenance_interval_s: int = 60
+    prepare_num_nodes: int = 100  # the default scenario's node count, built (and compiled) at start

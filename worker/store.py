@@ -1,0 +1,99 @@
+"""The Redis layout shared by the API and the workers: key names and JSON reads/writes. Only JSON crosses Redis.
+
+This module imports nothing but redis and the standard library, so the web process may use it.
+
+| key                     | holds                                               | lifetime                       |
+|-------------------------|-----------------------------------------------------|--------------------------------|
+| `sts:result:{id}`       | the finished result JSON (Solution.to_dict())       | no TTL by default (the cache)  |
+| `sts:failure:{id}`      | {kind, message, solver_status} of a failed solve     | failure TTL; cleared on resubmit |
+| `sts:progress:{id}`     | the latest IPOPT progress {iteration, objective, ...}| progress TTL                   |
+| `sts:runs`              | hash id -> number of solves started (observability)  | no TTL                         |
+| `sts:resubmit:{id}`     | a short lock while a failed id is deleted and requeued | seconds                      |
+| RQ's own keys           | queue `rq:queue:{QUEUE_NAME}`, job `rq:job:{id}`     | RQ's result/failure TTLs       |
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from redis import Redis
+
+PREFIX = "sts"
+DEFAULT_REDIS_URL = "redis://127.0.0.1:6379/0"  # STS_REDIS_URL overrides it (API and workers alike)
+QUEUE_NAME = "sts-solves"
+TASK = "worker.tasks.run_solve"  # the API enqueues by this dotted name; it never imports the task
+
+
+RUNS_KEY = f"{PREFIX}:runs"
+
+
+def result_key(scenario_id: str) -> str:
+    return f"{PREFIX}:result:{scenario_id}"
+
+
+def failure_key(scenario_id: str) -> str:
+    return f"{PREFIX}:failure:{scenario_id}"
+
+
+def progress_key(scenario_id: str) -> str:
+    return f"{PREFIX}:progress:{scenario_id}"
+
+
+def resubmit_lock_key(scenario_id: str) -> str:
+    return f"{PREFIX}:resubmit:{scenario_id}"
+
+
+def dumps(obj: Any) -> str:
+    return json.dumps(obj, allow_nan=False, separators=(",", ":"))
+
+
+def write_result(conn: Redis, scenario_id: str, result_json: str, ttl_s: int | None = None) -> None:
+    """Store the result and clear any stale failure, atomically."""
+    pipe = conn.pipeline(transaction=True)
+    pipe.set(result_key(scenario_id), result_json, ex=ttl_s or None)
+    pipe.delete(failure_key(scenario_id))
+    pipe.execute()
+
+
+def read_result_and_progress(conn: Redis, scenario_id: str) -> tuple[bytes | None, dict[str, Any] | None]:
+    """Both in one round trip (MGET): the result JSON unparsed, the last progress parsed."""
+    raw, prog = conn.mget(result_key(scenario_id), progress_key(scenario_id))
+    return raw, (None if prog is None else json.loads(prog))
+
+
+def count_run(conn: Redis, scenario_id: str) -> int:
+    """How many times a solve of this id has started, in the hash sts:runs (observability; dedupe tests)."""
+    return int(conn.hincrby(RUNS_KEY, scenario_id, 1))
+
+
+def runs(conn: Redis, scenario_id: str) -> int:
+    return int(conn.hget(RUNS_KEY, scenario_id) or 0)
+
+
+def read_result_raw(conn: Redis, scenario_id: str) -> bytes | None:
+    """The result JSON as stored (bytes), unparsed: the cache-hit path sends it on as it is."""
+    return conn.get(result_key(scenario_id))
+
+
+def write_failure(conn: Redis, scenario_id: str, failure: dict[str, Any], ttl_s: int | None) -> None:
+    conn.set(failure_key(scenario_id), dumps(failure), ex=ttl_s or None)
+
+
+def read_failure(conn: Redis, scenario_id: str) -> dict[str, Any] | None:
+    raw = conn.get(failure_key(scenario_id))
+    return None if raw is None else json.loads(raw)
+
+
+def write_progress(conn: Redis, scenario_id: str, progress: dict[str, Any], ttl_s: int | None) -> None:
+    conn.set(progress_key(scenario_id), dumps(progress), ex=ttl_s or None)
+
+
+def read_progress(conn: Redis, scenario_id: str) -> dict[str, Any] | None:
+    raw = conn.get(progress_key(scenario_id))
+    return None if raw is None else json.loads(raw)
+
+
+def clear_attempt(conn: Redis, scenario_id: str) -> None:
+    """Forget a previous attempt's failure and progress (before a resubmission)."""
+    conn.delete(failure_key(scenario_id), progress_key(scenario_id))
