@@ -11,10 +11,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
 import time
+
+# This file is named solver.py: keep its folder off the path so that `solver` is the package.
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != os.path.dirname(os.path.abspath(__file__))]
+sys.path.insert(0, ROOT)
 
 PAPER = (
     [{"duration_s": d} for d in (1.0, 1.3, 1.8, 2.3)]
@@ -46,7 +52,7 @@ def fresh(nodes: int) -> dict:
         f"r = b._one({{'num_nodes': {nodes}}}); t2 = time.perf_counter();"
         "print(json.dumps({'import_prepare_s': t1 - t0, 'solve_s': r['wall_s'], 'total_s': t2 - t0}))"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 

@@ -21,7 +21,8 @@ from solver.codegen import ensure_compiled
 from solver.conditions import COST_SCALE, Conditions, conditions_for
 from solver.exceptions import SolveFailed
 from solver.guess import STARTS, guess
-from solver.problem import BuiltProblem, build_problem
+from solver.body import N_LINKS
+from solver.problem import N_VARS_PER_NODE, BuiltProblem, build_problem
 from solver.version import SOLVER_SETTINGS
 
 CONTACT_WIDTHS_M: list[float] = list(SOLVER_SETTINGS["contact_widths_m"])  # type: ignore[call-overload]
@@ -147,6 +148,8 @@ class StartRun:
     w: np.ndarray
     objective: float
     success: bool
+    lam_x: np.ndarray | None = None
+    lam_g: np.ndarray | None = None
 
 
 @dataclass
@@ -163,7 +166,7 @@ class RawSolution:
     @property
     def objective_spread(self) -> float:
         """Relative spread of the multi-start's objectives (on the coarse grid when one was used)."""
-        ok = [s.objective for s in self.starts if s.success and s.name in STARTS]
+        ok = [s.objective for s in self.starts if s.success and s.name in STARTS]  # the coarse grid's
         return (max(ok) - min(ok)) / abs(min(ok)) if len(ok) > 1 else 0.0
 
 
@@ -189,24 +192,57 @@ def solve_raw(
     if n <= COARSE_NODES:
         return _multistart(scenario_obj, progress, time_limit_s, starts)
     coarse = _multistart(scenario_obj.with_changes(num_nodes=COARSE_NODES), progress, time_limit_s, starts)
-    r_c, u_c = coarse.problem.views.split(coarse.w)
-    s_c = np.linspace(0.0, 1.0, COARSE_NODES + 1)
-    s_f = np.linspace(0.0, 1.0, n + 1)
-    r_f = np.column_stack([np.interp(s_f, s_c, col) for col in r_c.T])
-    u_f = np.column_stack([np.interp(s_f, s_c, col) for col in u_c.T])
-    prepared = prepare(n, time_limit_s)
-    seed = prepared.problem.views.join(r_f, u_f)
-    remaining = time_limit_s - (time.perf_counter() - t_start)
-    try:
-        fine = _multistart(scenario_obj, progress, remaining, ["refined"], seeds={"refined": seed}, first_width=-1)
-    except SolveFailed:
-        fine = _multistart(scenario_obj, progress, remaining, starts)
-        fine.starts = coarse.starts + fine.starts
-    else:
-        fine.starts = coarse.starts + fine.starts
-    fine.coarse_objectives = {r.name: r.objective for r in coarse.starts}
-    fine.wall_s = time.perf_counter() - t_start
-    return fine
+    history = list(coarse.starts)
+    current = coarse
+    for level in refinement_levels(n):
+        n_prev = current.problem.num_intervals
+        r_c, u_c = current.problem.views.split(current.w)
+        prepared = prepare(level, time_limit_s)
+        seed = prepared.problem.views.join(
+            _interp_rows(r_c, n_prev + 1, N_LINKS, level).reshape(-1, N_LINKS),
+            _interp_rows(u_c, n_prev + 1, N_LINKS, level).reshape(-1, N_LINKS),
+        )
+        duals = _refine_duals(current.chosen, n_prev, level)
+        remaining = time_limit_s - (time.perf_counter() - t_start)
+        target = scenario_obj.with_changes(num_nodes=level)
+        name = f"refined{level}"
+        try:
+            current = _multistart(target, progress, remaining, [name], seeds={name: seed}, first_width=-1,
+                                  duals={name: duals})
+        except SolveFailed:  # the seed did not carry over: search this grid afresh
+            current = _multistart(target, progress, remaining, starts)
+        history += current.starts
+    current.starts = history
+    current.coarse_objectives = {r.name: r.objective for r in coarse.starts}
+    current.wall_s = time.perf_counter() - t_start
+    return current
+
+
+def refinement_levels(n: int) -> list[int]:
+    """Grids after the coarse one, doubling up to n: 200 -> [100, 200]; 150 -> [150]."""
+    levels = [COARSE_NODES]
+    while levels[-1] * 2 < n:
+        levels.append(levels[-1] * 2)
+    return levels[1:] + [n]
+
+
+def _interp_rows(values: np.ndarray, rows: int, width: int, n_fine: int) -> np.ndarray:
+    grid = np.asarray(values).reshape(rows, width)
+    s_c = np.linspace(0.0, 1.0, rows)
+    s_f = np.linspace(0.0, 1.0, n_fine + 1)
+    return np.column_stack([np.interp(s_f, s_c, col) for col in grid.T]).ravel()
+
+
+def _refine_duals(run: StartRun, n_c: int, n_fine: int) -> tuple[np.ndarray, np.ndarray]:
+    """The coarse multipliers on the fine grid: interpolated per node and scaled by the step ratio, since the
+    cost and the scaled DEL residuals of one node are proportional to h."""
+    assert run.lam_x is not None and run.lam_g is not None
+    ratio = n_c / n_fine
+    lam_x = _interp_rows(run.lam_x, n_c + 1, N_VARS_PER_NODE, n_fine) * ratio
+    n_dyn = N_LINKS * (n_c + 1)
+    lam_dyn = _interp_rows(run.lam_g[:n_dyn], n_c + 1, N_LINKS, n_fine) * ratio
+    lam_pen = _interp_rows(run.lam_g[n_dyn:], n_c + 1, 1, n_fine) * ratio
+    return lam_x, np.concatenate([lam_dyn, lam_pen])
 
 
 def _monotone(progress: ProgressFn) -> ProgressFn:
@@ -229,6 +265,7 @@ def _multistart(
     starts: list[str] | None,
     seeds: dict[str, np.ndarray] | None = None,
     first_width: int = 0,
+    duals: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,
 ) -> RawSolution:
     """Each start through the contact continuation (from width index first_width on)."""
     n = scenario_obj.num_nodes
@@ -263,7 +300,7 @@ def _multistart(
         for name in names:
             stages: list[StageRun] = []
             w = seeds[name] if seeds else guess(conds[0], STARTS[name], widths[0])
-            lam_x = lam_g = None
+            lam_x, lam_g = duals[name] if duals else (None, None)
             for si, (eps, cond) in enumerate(zip(widths, conds, strict=True)):
                 remaining = time_limit_s - (time.perf_counter() - t_start)
                 if remaining <= 0:
@@ -271,8 +308,8 @@ def _multistart(
                 args: dict[str, Any] = {
                     "x0": w, "p": cond.params(eps), "lbx": cond.lbx, "ubx": cond.ubx, "lbg": lbg, "ubg": ubg,
                 }
-                solver = prepared.cold if si == 0 else prepared.warm
-                if si > 0:
+                solver = prepared.cold if lam_x is None else prepared.warm
+                if lam_x is not None:
                     args.update(lam_x0=lam_x, lam_g0=lam_g)
                 t0 = time.perf_counter()
                 out = solver(**args)
@@ -288,7 +325,8 @@ def _multistart(
                     raise SolveFailed("timed_out", f"IPOPT stopped at the time limit ({time_limit_s:g} s)",
                                       solver_status=stats["return_status"])
             last = stages[-1]
-            runs.append(StartRun(name, stages, w, last.objective, last.success))
+            runs.append(StartRun(name, stages, w, last.objective, last.success,
+                                 np.asarray(lam_x).ravel(), np.asarray(lam_g).ravel()))
     finally:
         prepared.listener.target = None
     ok = [r for r in runs if r.success]
