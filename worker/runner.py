@@ -20,11 +20,20 @@ log = logging.getLogger("sts.worker")
 
 
 def prepare_solver(settings: WorkerSettings) -> float:
-    """Build (and compile, the first time on this machine) the default node count; returns seconds spent."""
-    from solver.api import prepare
+    """Build (and compile, the first time on this machine) the default node count, then solve the default
+    scenario once, unstored: that loads every grid the solve path uses (the coarse one too) and warms the
+    libraries, so the work horses forked from this process start warm. Returns seconds spent."""
+    from solver.api import prepare, solve
+    from solver.exceptions import SolveFailed
+    from solver.scenario import Scenario
 
     t0 = time.perf_counter()
     prepare(settings.prepare_num_nodes, settings.solver_time_limit_s)
+    if settings.warmup_solve:
+        try:
+            solve(Scenario(num_nodes=settings.prepare_num_nodes), time_limit_s=settings.solver_time_limit_s)
+        except SolveFailed as exc:  # a warm-up only; the worker serves anyway
+            log.warning("warm-up solve failed: %s", exc)
     return time.perf_counter() - t0
 
 

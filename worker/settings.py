@@ -28,3 +28,4 @@ class WorkerSettings(BaseSettings):
     job_monitoring_interval_s: int = 10
     maintenance_interval_s: int = 60
     prepare_num_nodes: int = 100  # the default scenario's node count, built (and compiled) at start
+    warmup_solve: bool = True  # and solved once, unstored, so that forked work horses start warm
