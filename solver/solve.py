@@ -65,6 +65,7 @@ class _Listener(ca.Callback):
         ca.Callback.__init__(self)
         self.nx, self.ng, self.np_ = nx, ng, np_
         self.target: Callable[[float, np.ndarray], None] | None = None
+        self.deadline: float | None = None  # time.perf_counter() value past which IPOPT is asked to stop
         self.construct(name, {})
 
     def get_n_in(self) -> int:
@@ -94,7 +95,10 @@ class _Listener(ca.Callback):
     def eval(self, arg: list[ca.DM]) -> list[ca.DM]:
         if self.target is not None:
             self.target(float(arg[1]), np.asarray(arg[2]).ravel())
-        return [ca.DM(0)]
+        # A nonzero return stops IPOPT (User_Requested_Stop): one time limit for the whole solve, without
+        # rebuilding solvers per limit.
+        stop = self.deadline is not None and time.perf_counter() > self.deadline
+        return [ca.DM(1 if stop else 0)]
 
 
 @dataclass
@@ -109,12 +113,21 @@ class Prepared:
     prepare_s: float
 
 
-_PREPARED: dict[tuple[int, float], Prepared] = {}
+_PREPARED: dict[int, Prepared] = {}
+# IPOPT's own wall-time cap, a backstop behind the per-solve deadline of the iteration callback.
+IPOPT_WALL_CAP_S = 3600.0
 
 
-def prepare(num_nodes: int, time_limit_s: float = DEFAULT_TIME_LIMIT_S) -> Prepared:
+def prepare(num_nodes: int) -> Prepared:
+    """Everything a solve at this node count needs (its grid, the coarse grid and the refinement grids)."""
+    for level in [COARSE_NODES, *refinement_levels(num_nodes)] if num_nodes > COARSE_NODES else []:
+        _prepare_grid(level)
+    return _prepare_grid(num_nodes)
+
+
+def _prepare_grid(num_nodes: int) -> Prepared:
     """Build (or load the compiled) NLP for this node count; cached for the life of the process."""
-    key = (num_nodes, time_limit_s)
+    key = num_nodes
     if key in _PREPARED:
         return _PREPARED[key]
     t0 = time.perf_counter()
@@ -122,7 +135,7 @@ def prepare(num_nodes: int, time_limit_s: float = DEFAULT_TIME_LIMIT_S) -> Prepa
     library = ensure_compiled(num_nodes)
     source: Any = str(library) if library is not None else built.nlp
     listener = _Listener(f"listener{num_nodes}", built.views.size, built.num_constraints, built.nlp["p"].numel())
-    opts = dict(_BASE_OPTIONS, **{"ipopt.max_wall_time": time_limit_s, "iteration_callback": listener})
+    opts = dict(_BASE_OPTIONS, **{"ipopt.max_wall_time": IPOPT_WALL_CAP_S, "iteration_callback": listener})
     cold = ca.nlpsol(f"sts_cold_{num_nodes}", "ipopt", source, opts)
     warm = ca.nlpsol(f"sts_warm_{num_nodes}", "ipopt", source, dict(opts, **_WARM_OPTIONS))
     prepared = Prepared(built, cold, warm, listener, library is not None, time.perf_counter() - t0)
@@ -186,31 +199,33 @@ def solve_raw(
     ripple, so results at 100 and 200 nodes belong together (grid convergence) and the fine solve is short.
     """
     t_start = time.perf_counter()
+    deadline = t_start + time_limit_s
     n = scenario_obj.num_nodes
     if progress is not None:
         progress = _monotone(progress)
     if n <= COARSE_NODES:
-        return _multistart(scenario_obj, progress, time_limit_s, starts)
-    coarse = _multistart(scenario_obj.with_changes(num_nodes=COARSE_NODES), progress, time_limit_s, starts)
+        return _multistart(scenario_obj, progress, deadline, starts)
+    coarse = _multistart(scenario_obj.with_changes(num_nodes=COARSE_NODES), progress, deadline, starts)
     history = list(coarse.starts)
     current = coarse
     for level in refinement_levels(n):
         n_prev = current.problem.num_intervals
         r_c, u_c = current.problem.views.split(current.w)
-        prepared = prepare(level, time_limit_s)
+        prepared = _prepare_grid(level)
         seed = prepared.problem.views.join(
             _interp_rows(r_c, n_prev + 1, N_LINKS, level).reshape(-1, N_LINKS),
             _interp_rows(u_c, n_prev + 1, N_LINKS, level).reshape(-1, N_LINKS),
         )
         duals = _refine_duals(current.chosen, n_prev, level)
-        remaining = time_limit_s - (time.perf_counter() - t_start)
         target = scenario_obj.with_changes(num_nodes=level)
         name = f"refined{level}"
         try:
-            current = _multistart(target, progress, remaining, [name], seeds={name: seed}, first_width=-1,
+            current = _multistart(target, progress, deadline, [name], seeds={name: seed}, first_width=-1,
                                   duals={name: duals})
-        except SolveFailed:  # the seed did not carry over: search this grid afresh
-            current = _multistart(target, progress, remaining, starts)
+        except SolveFailed as exc:  # the seed did not carry over: search this grid afresh
+            if exc.kind == "timed_out":
+                raise
+            current = _multistart(target, progress, deadline, starts)
         history += current.starts
     current.starts = history
     current.coarse_objectives = {r.name: r.objective for r in coarse.starts}
@@ -261,7 +276,7 @@ def _monotone(progress: ProgressFn) -> ProgressFn:
 def _multistart(
     scenario_obj: Any,
     progress: ProgressFn | None,
-    time_limit_s: float,
+    deadline: float,
     starts: list[str] | None,
     seeds: dict[str, np.ndarray] | None = None,
     first_width: int = 0,
@@ -269,7 +284,7 @@ def _multistart(
 ) -> RawSolution:
     """Each start through the contact continuation (from width index first_width on)."""
     n = scenario_obj.num_nodes
-    prepared = prepare(n, time_limit_s)
+    prepared = _prepare_grid(n)
     lbg, ubg = prepared.problem.constraint_bounds()
     t_start = time.perf_counter()
     iterations = 0
@@ -293,6 +308,7 @@ def _multistart(
             )
 
     prepared.listener.target = on_iteration
+    prepared.listener.deadline = deadline
     runs: list[StartRun] = []
     widths = CONTACT_WIDTHS_M[first_width:]
     conds = [conditions_for(scenario_obj, eps) for eps in widths]
@@ -302,9 +318,9 @@ def _multistart(
             w = seeds[name] if seeds else guess(conds[0], STARTS[name], widths[0])
             lam_x, lam_g = duals[name] if duals else (None, None)
             for si, (eps, cond) in enumerate(zip(widths, conds, strict=True)):
-                remaining = time_limit_s - (time.perf_counter() - t_start)
-                if remaining <= 0:
-                    raise SolveFailed("timed_out", f"time limit of {time_limit_s:g} s reached before start {name}")
+                if time.perf_counter() > deadline:
+                    raise SolveFailed("timed_out", f"the time limit was reached before start {name}",
+                                      solver_status="time limit")
                 args: dict[str, Any] = {
                     "x0": w, "p": cond.params(eps), "lbx": cond.lbx, "ubx": cond.ubx, "lbg": lbg, "ubg": ubg,
                 }
@@ -321,14 +337,17 @@ def _multistart(
                     StageRun(name, eps, stats["return_status"], bool(stats["success"]), int(stats["iter_count"]),
                              float(out["f"]) * COST_SCALE, time.perf_counter() - t0)
                 )
-                if stats["return_status"] == "Maximum_WallTime_Exceeded":
-                    raise SolveFailed("timed_out", f"IPOPT stopped at the time limit ({time_limit_s:g} s)",
+                if stats["return_status"] == "Maximum_WallTime_Exceeded" or (
+                    stats["return_status"] == "User_Requested_Stop" and time.perf_counter() > deadline
+                ):
+                    raise SolveFailed("timed_out", "IPOPT stopped at the solve's time limit",
                                       solver_status=stats["return_status"])
             last = stages[-1]
             runs.append(StartRun(name, stages, w, last.objective, last.success,
                                  np.asarray(lam_x).ravel(), np.asarray(lam_g).ravel()))
     finally:
         prepared.listener.target = None
+        prepared.listener.deadline = None
     ok = [r for r in runs if r.success]
     if not ok:
         statuses = ", ".join(f"{r.name}: {r.stages[-1].status}" for r in runs)

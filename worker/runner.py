@@ -28,7 +28,7 @@ def prepare_solver(settings: WorkerSettings) -> float:
     from solver.scenario import Scenario
 
     t0 = time.perf_counter()
-    prepare(settings.prepare_num_nodes, settings.solver_time_limit_s)
+    prepare(settings.prepare_num_nodes)
     if settings.warmup_solve:
         try:
             solve(Scenario(num_nodes=settings.prepare_num_nodes), time_limit_s=settings.solver_time_limit_s)
