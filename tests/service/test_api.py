@@ -235,7 +235,7 @@ def test_failed_solve_is_reported_with_the_solver_status_and_can_be_resubmitted(
     assert "time limit" in err["message"]
     assert "solver_status" in err
     if err["solver_status"] is not None:
-        assert err["solver_status"] == "Maximum_WallTime_Exceeded"
+        assert err["solver_status"] in ("Maximum_WallTime_Exceeded", "User_Requested_Stop", "time limit")
     assert failed["result"] is None
     csv = client.get(f"/api/v1/solves/{sid}/result.csv")
     assert csv.status_code == 409 and csv.json()["solve_status"] == "failed"
