@@ -46,8 +46,8 @@ def fresh(nodes: int) -> dict:
     """Import, prepare and solve in a new interpreter; reports its own phases."""
     code = (
         "import time, json; t0 = time.perf_counter();"
-        "from solver.solve import prepare; from solver.solve import COARSE_NODES;"
-        f"p = prepare({nodes}); c = prepare(COARSE_NODES) if {nodes} > COARSE_NODES else p; t1 = time.perf_counter();"
+        "from solver.solve import prepare;"
+        f"prepare({nodes}); t1 = time.perf_counter();"
         "import bench.solver as b;"
         f"r = b._one({{'num_nodes': {nodes}}}); t2 = time.perf_counter();"
         "print(json.dumps({'import_prepare_s': t1 - t0, 'solve_s': r['wall_s'], 'total_s': t2 - t0}))"
@@ -67,7 +67,14 @@ def evaluation_share(nodes: int) -> float:
     cond = conditions_for(Scenario(num_nodes=nodes), 0.004)
     lbg, ubg = prep.problem.constraint_bounds()
     t0 = time.perf_counter()
-    prep.cold(x0=guess(cond, STARTS["hold35"], 0.004), p=cond.params(0.004), lbx=cond.lbx, ubx=cond.ubx, lbg=lbg, ubg=ubg)
+    prep.cold(
+        x0=guess(cond, STARTS["hold35"], 0.004),
+        p=cond.params(0.004),
+        lbx=cond.lbx,
+        ubx=cond.ubx,
+        lbg=lbg,
+        ubg=ubg,
+    )
     total = time.perf_counter() - t0
     stats = prep.cold.stats()
     evals = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_"))
@@ -102,19 +109,29 @@ def main() -> None:
             }
         )
     base = next((r for r in rows if r["nodes"] == 100), rows[0])
-    print(f"{'nodes':>5} {'build/load s':>12} {'fresh total s':>13} {'fresh solve s':>13} {'warm median s':>13} "
-          f"{'x vs 100':>8} {'IPOPT iters':>11} {'eval share':>10} {'objective':>10}")
+    print(
+        f"{'nodes':>5} {'build/load s':>12} {'fresh total s':>13} {'fresh solve s':>13} "
+        f"{'warm median s':>13} "
+        f"{'x vs 100':>8} {'IPOPT iters':>11} {'eval share':>10} {'objective':>10}"
+    )
     for r in rows:
-        print(f"{r['nodes']:>5} {r['build_or_load_s']:>12.3f} {r['fresh_total_s']:>13.2f} {r['fresh_solve_s']:>13.2f} "
-              f"{r['warm_median_s']:>13.2f} {r['warm_median_s'] / base['warm_median_s']:>8.2f} {r['iterations']:>11} "
-              f"{100 * r['eval_share']:>9.0f}% {r['objective']:>10.1f}")
+        print(
+            f"{r['nodes']:>5} {r['build_or_load_s']:>12.3f} {r['fresh_total_s']:>13.2f} "
+            f"{r['fresh_solve_s']:>13.2f} "
+            f"{r['warm_median_s']:>13.2f} {r['warm_median_s'] / base['warm_median_s']:>8.2f} "
+            f"{r['iterations']:>11} "
+            f"{100 * r['eval_share']:>9.0f}% {r['objective']:>10.1f}"
+        )
     if not args.no_paper:
         t0 = time.perf_counter()
         results = [(f, _one(dict(f, num_nodes=100))) for f in PAPER]
         total = time.perf_counter() - t0
         print(f"paper experiment set, {len(PAPER)} distinct scenarios at 100 nodes: {total:.1f} s end to end")
         for f, r in results:
-            print(f"  {json.dumps(f):<32} {r['wall_s']:6.2f} s  {r['iterations']:5d} iterations  J {r['objective']:.1f}")
+            print(
+                f"  {json.dumps(f):<32} {r['wall_s']:6.2f} s  {r['iterations']:5d} iterations  "
+                f"J {r['objective']:.1f}"
+            )
 
 
 if __name__ == "__main__":

@@ -16,4 +16,6 @@ def solve(
     starts: list[str] | None = None,
 ) -> Solution:
     """Solve one scenario with the full robustness strategy; raises solver.exceptions.SolveFailed."""
-    return Solution(scenario, solve_raw(scenario, progress=progress, time_limit_s=time_limit_s, starts=starts))
+    return Solution(
+        scenario, solve_raw(scenario, progress=progress, time_limit_s=time_limit_s, starts=starts)
+    )

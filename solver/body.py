@@ -62,7 +62,8 @@ class Body:
         }
 
 
-# Trunk springs and dampers, Table 1: each row's value belongs to the joint below the link it names (model.md).
+# Trunk springs and dampers, Table 1: each row's value belongs to the joint below the link it names
+# (model.md).
 _TRUNK_K = np.array([0.0, 0.0, 0.0, 1500.0, 2000.0, 1000.0])
 _TRUNK_C = np.array([0.0, 0.0, 0.0, 30.0, 10.0, 50.0])
 
@@ -97,7 +98,8 @@ _DE_LEVA = {
 _DE_LEVA_HEIGHT_M = 1.741
 _ARMS_MASS_FRACTION = 2 * (0.0271 + 0.0162 + 0.0061)  # upper arm + forearm + hand, both sides
 _FEET_MASS_FRACTION = 2 * 0.0137  # de Leva foot, both sides
-# Arms crossed over the chest (the usual clinical STS protocol): their mass sits on the upper torso at mid-length.
+# Arms crossed over the chest (the usual clinical STS protocol): their mass sits on the upper torso at mid-
+# length.
 _ARMS_POSITION_ON_UPPER_TORSO = 0.5
 
 

@@ -1,8 +1,10 @@
 """C code of the NLP, generated once per node count, compiled with gcc and cached on disk.
 
 IPOPT then loads the shared library by file name; function evaluations run about three times faster than in
-CasADi's virtual machine (model.md). The cache key covers everything the generated code depends on, so a change
-of the model's source or of CasADi builds anew. Concurrent workers take a file lock: one compiles, the others wait.
+CasADi's virtual machine (model.md). The cache key covers everything the generated code depends on, so a
+change
+of the model's source or of CasADi builds anew. Concurrent workers take a file lock: one compiles, the
+others wait.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ def source_key(num_intervals: int) -> str:
     h = hashlib.sha256()
     for module in (dynamics, problem):
         h.update(Path(module.__file__ or "").read_bytes())
-    h.update(ca.__version__.encode())
+    h.update(ca.CasadiMeta.version().encode())
     h.update(" ".join(COMPILER_FLAGS).encode())
     h.update(str(num_intervals).encode())
     return h.hexdigest()[:16]

@@ -25,7 +25,8 @@ from solver.version import SOLVER_SETTINGS
 
 DEG = np.pi / 180.0
 
-# Torque bounds of a plausible adult, both legs summed, N m (lower = flexor/backward, upper = forward sense of u).
+# Torque bounds of a plausible adult, both legs summed, N m (lower = flexor/backward, upper = forward sense
+# of u).
 # Orders of magnitude of published isometric maxima of young adults (e.g. Anderson et al. 2007, J Biomech 40:
 # 3105; trunk: McGill 1997): ankle plantarflexion 300 / dorsiflexion 100, knee extension 400 / flexion 200,
 # hip extension 400 / flexion 200, lumbar and thoracic 300, neck 60. In the sign of u: plantarflexion,
@@ -80,7 +81,8 @@ class Conditions:
 
 
 def start_pose(scenario: Scenario, body: Body) -> np.ndarray:
-    """Absolute angles: shank vertical, hip at seat_height_pct of knee height, trunk links at trunk_flexion_deg."""
+    """Absolute angles: shank vertical, hip at seat_height_pct of knee height, trunk links at
+    trunk_flexion_deg."""
     shank, thigh = body.length_m[0], body.length_m[1]
     cos_thigh = (scenario.seat_height_pct / 100.0 - 1.0) * shank / thigh
     theta_thigh = -np.arccos(np.clip(cos_thigh, -1.0, 1.0))  # the hip is behind the knee: tilted backward
@@ -142,7 +144,17 @@ def conditions_for(scenario: Scenario, eps: float) -> Conditions:
     u_end = static_torques(q_end, base)
     lbx, ubx = _bounds(scenario, q_start, q_end, u_start, u_end)
     return Conditions(
-        scenario, body, q_start, q_end, u_start, u_end, y_seat, float(base[LAYOUT.slices["x_anchor"]][0]), pen0, lbx, ubx
+        scenario,
+        body,
+        q_start,
+        q_end,
+        u_start,
+        u_end,
+        y_seat,
+        float(base[LAYOUT.slices["x_anchor"]][0]),
+        pen0,
+        lbx,
+        ubx,
     )
 
 

@@ -125,30 +125,32 @@ def joints_and_coms(q: ca.SX, par: dict[str, ca.SX]) -> tuple[list[ca.SX], list[
     return joints, coms
 
 
-def lagrangian(q: ca.SX, v: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
-    """L = T - V: link kinetic energy, gravity, and the trunk springs at rest at zero relative angle."""
+def kinetic_energy(q: ca.SX, v: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
     _, coms = joints_and_coms(q, par)
-    kinetic = 0
-    potential = 0
-    for i in range(N_LINKS):
-        vg = ca.jtimes(coms[i], q, v)
-        kinetic += 0.5 * par["mass"][i] * ca.dot(vg, vg) + 0.5 * par["inertia"][i] * v[i] ** 2
-        potential += par["mass"][i] * par["gravity"] * coms[i][1]
-    for i in range(1, N_LINKS):
-        potential += 0.5 * par["stiffness"][i] * (q[i] - q[i - 1]) ** 2
-    return kinetic - potential
-
-
-def energy(q: ca.SX, v: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
-    _, coms = joints_and_coms(q, par)
-    total = 0
+    total = ca.SX(0)
     for i in range(N_LINKS):
         vg = ca.jtimes(coms[i], q, v)
         total += 0.5 * par["mass"][i] * ca.dot(vg, vg) + 0.5 * par["inertia"][i] * v[i] ** 2
+    return total
+
+
+def potential_energy(q: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
+    """Gravity and the trunk springs, at rest at zero relative angle."""
+    _, coms = joints_and_coms(q, par)
+    total = ca.SX(0)
+    for i in range(N_LINKS):
         total += par["mass"][i] * par["gravity"] * coms[i][1]
     for i in range(1, N_LINKS):
         total += 0.5 * par["stiffness"][i] * (q[i] - q[i - 1]) ** 2
     return total
+
+
+def lagrangian(q: ca.SX, v: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
+    return kinetic_energy(q, v, par) - potential_energy(q, par)
+
+
+def energy(q: ca.SX, v: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
+    return kinetic_energy(q, v, par) + potential_energy(q, par)
 
 
 def _sigmoid(x: ca.SX) -> ca.SX:
@@ -174,7 +176,11 @@ def seat_force(q: ca.SX, v: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
     far = _sigmoid((pen + SEAT_FAR_M) / 0.005)
     fy = far * _smooth_pos(spring + contact * SEAT_BETA_NS_M * pen_rate, SEAT_FORCE_SMOOTH_N)
     dx = hip[0] - par["x_anchor"]
-    fx = -contact * SEAT_X_MAX_N * ca.tanh((SEAT_X_STIFFNESS_N_M * dx + SEAT_BETA_NS_M * hip_vel[0]) / SEAT_X_MAX_N)
+    fx = (
+        -contact
+        * SEAT_X_MAX_N
+        * ca.tanh((SEAT_X_STIFFNESS_N_M * dx + SEAT_BETA_NS_M * hip_vel[0]) / SEAT_X_MAX_N)
+    )
     return par["seat_on"] * ca.vertcat(fx, fy)
 
 
@@ -211,14 +217,24 @@ def continuous_functions() -> dict[str, ca.Function]:
     # M(q) a + c(q, v) = Q  with  c = d/dt(dL/dv)|_(a=0) - dL/dq
     bias = ca.jtimes(dl_dv, s.q, s.v) - dl_dq
     return {
-        "points": ca.Function("points", [s.q, s.p], [ca.horzcat(*joints), ca.horzcat(*coms)], ["q", "p"], ["joints", "coms"]),
-        "seat_force": ca.Function("seat_force", [s.q, s.v, s.p], [seat_force(s.q, s.v, s.par)], ["q", "v", "p"], ["F"]),
-        "generalized_forces": ca.Function("generalized_forces", [s.q, s.v, s.u, s.p], [qf], ["q", "v", "u", "p"], ["Q"]),
+        "points": ca.Function(
+            "points", [s.q, s.p], [ca.horzcat(*joints), ca.horzcat(*coms)], ["q", "p"], ["joints", "coms"]
+        ),
+        "seat_force": ca.Function(
+            "seat_force", [s.q, s.v, s.p], [seat_force(s.q, s.v, s.par)], ["q", "v", "p"], ["F"]
+        ),
+        "generalized_forces": ca.Function(
+            "generalized_forces", [s.q, s.v, s.u, s.p], [qf], ["q", "v", "u", "p"], ["Q"]
+        ),
         "energy": ca.Function("energy", [s.q, s.v, s.p], [energy(s.q, s.v, s.par)], ["q", "v", "p"], ["E"]),
         "mass_matrix": ca.Function("mass_matrix", [s.q, s.p], [mass_matrix], ["q", "p"], ["M"]),
         "bias": ca.Function("bias", [s.q, s.v, s.p], [bias], ["q", "v", "p"], ["c"]),
         "potential_gradient": ca.Function(
-            "potential_gradient", [s.q, s.p], [ca.substitute(-dl_dq, s.v, ca.DM.zeros(N_LINKS))], ["q", "p"], ["dV"]
+            "potential_gradient",
+            [s.q, s.p],
+            [ca.substitute(-dl_dq, s.v, ca.DM.zeros(N_LINKS))],
+            ["q", "p"],
+            ["dV"],
         ),
     }
 
@@ -261,4 +277,6 @@ def interval_function() -> ca.Function:
     effort = 0.5 * h * (ca.dot(par["alpha"], u0**2) + ca.dot(par["alpha"], u1**2))
     rate = par["w_rate"] * h * ca.sumsqr((u1 - u0) / h)
     cost = (effort + rate) / par["cost_scale"]
-    return ca.Function("interval", [q0, q1, u0, u1, p], [a, b, cost], ["q0", "q1", "u0", "u1", "p"], ["a", "b", "cost"])
+    return ca.Function(
+        "interval", [q0, q1, u0, u1, p], [a, b, cost], ["q0", "q1", "u0", "u1", "p"], ["a", "b", "cost"]
+    )

@@ -1,7 +1,9 @@
-"""Initial guesses: the thighs held on the seat for a share of the movement, then a smooth rise, with a trunk bump.
+"""Initial guesses: the thighs held on the seat for a share of the movement, then a smooth rise, with a
+trunk bump.
 
 The objective is nearly flat in the seat-off time, with ripples (model.md): guesses that place seat-off at
-different times let the multi-start find the lowest ripple. Each start is named; the names enter the cache key.
+different times let the multi-start find the lowest ripple. Each start is named; the names enter the cache
+key.
 
 | symbol  | meaning                                                     | unit |
 |---------|-------------------------------------------------------------|------|

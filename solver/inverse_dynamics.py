@@ -1,6 +1,7 @@
 """Recursive Newton-Euler inverse dynamics of the chain, in numpy, independent of the Lagrangian code.
 
-Used to check the solver's torques on its own trajectory. Planar, z moments counter-clockwise positive; the model's
+Used to check the solver's torques on its own trajectory. Planar, z moments counter-clockwise positive; the
+model's
 forward tilt (theta positive) is clockwise, so the angular acceleration of link i about z is -theta_dd_i.
 
 | symbol | meaning                                                        | unit  |
@@ -61,11 +62,15 @@ def joint_torques(
         force_above = force
     passive = np.zeros(N_LINKS)
     for i in range(1, N_LINKS):
-        passive[i] = -body.stiffness_Nm_rad[i] * (q[i] - q[i - 1]) - body.damping_Nms_rad[i] * (qd[i] - qd[i - 1])
+        passive[i] = -body.stiffness_Nm_rad[i] * (q[i] - q[i - 1]) - body.damping_Nms_rad[i] * (
+            qd[i] - qd[i - 1]
+        )
     return total[:N_LINKS] - passive
 
 
-def ground_reaction(body: Body, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, seat_force: np.ndarray) -> np.ndarray:
+def ground_reaction(
+    body: Body, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, seat_force: np.ndarray
+) -> np.ndarray:
     """Force of the ground on the chain at the ankle plus the feet's weight, N."""
     e = np.stack([np.sin(q), np.cos(q)], axis=1)
     e_perp = np.stack([np.cos(q), -np.sin(q)], axis=1)

@@ -1,7 +1,9 @@
-"""The DMOC nonlinear program for N nodes: variables, objective, dynamics, boundary conditions (symbolic only).
+"""The DMOC nonlinear program for N nodes: variables, objective, dynamics, boundary conditions (symbolic
+only).
 
 Built once per node count; every scenario and body enters through the parameter vector and the bounds, so the
-built (and compiled) problem is reused. Decision variables are anatomical angles and scaled torques, node by node.
+built (and compiled) problem is reused. Decision variables are anatomical angles and scaled torques, node
+by node.
 
 | symbol | meaning                                                                    | unit  |
 |--------|----------------------------------------------------------------------------|-------|

@@ -1,4 +1,5 @@
-"""The scenario: one definition of what a client may ask for, used by the CLI, the API, the worker and the cache.
+"""The scenario: one definition of what a client may ask for, used by the CLI, the API, the worker and the
+cache.
 
 Importing this module must stay cheap (no CasADi): the web process imports it to validate requests.
 
@@ -63,9 +64,7 @@ def _number(name: str, integer: bool = False):
         if v is None and RANGES[name][3] is None:
             return None
         if isinstance(v, bool) or not isinstance(v, int | float):
-            raise ValueError(
-                f"{name} must be a number ({_range_text(name)}), got {type(v).__name__} {v!r}"
-            )
+            raise ValueError(f"{name} must be a number ({_range_text(name)}), got {type(v).__name__} {v!r}")
         if not math.isfinite(v):
             raise ValueError(f"{name} = {v!r} is not a finite number; allowed {_range_text(name)}")
         if integer and float(v) != int(v):
@@ -82,7 +81,9 @@ def _label(v: Any) -> Any:
     if v is None:
         return None
     if not isinstance(v, str):
-        raise ValueError(f"label must be text of at most {LABEL_MAX_CHARS} characters, got {type(v).__name__}")
+        raise ValueError(
+            f"label must be text of at most {LABEL_MAX_CHARS} characters, got {type(v).__name__}"
+        )
     if len(v) > LABEL_MAX_CHARS:
         raise ValueError(f"label has {len(v)} characters; at most {LABEL_MAX_CHARS} are allowed")
     return v
@@ -90,7 +91,11 @@ def _label(v: Any) -> Any:
 
 def _example(name: str) -> dict[str, Any]:
     lo, hi, unit, default = RANGES[name]
-    extra: dict[str, Any] = {"minimum": lo, "maximum": hi, "examples": [default if default is not None else lo]}
+    extra: dict[str, Any] = {
+        "minimum": lo,
+        "maximum": hi,
+        "examples": [default if default is not None else lo],
+    }
     if unit:
         extra["x-unit"] = unit
     return {"json_schema_extra": extra}
@@ -101,15 +106,77 @@ class Scenario(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
-    duration_s: Annotated[float, _number("duration_s"), Field(1.8, description="Time from the start of the rise to standing, s.", **_example("duration_s"))]
-    seat_height_pct: Annotated[float, _number("seat_height_pct"), Field(100.0, description="Seat (hip contact) height as % of knee height; 100 = thigh horizontal.", **_example("seat_height_pct"))]
-    knee_effort_weight: Annotated[float, _number("knee_effort_weight"), Field(1.0, description="The paper's alpha_2 (Eq. 11): cost weight of knee torque; higher = weaker knee.", **_example("knee_effort_weight"))]
-    knee_strength_pct: Annotated[float, _number("knee_strength_pct"), Field(100.0, description="Knee torque bound as % of a healthy adult's.", **_example("knee_strength_pct"))]
-    trunk_flexion_deg: Annotated[float, _number("trunk_flexion_deg"), Field(0.0, description="Trunk flexion in the seated start pose, deg (0 = upright).", **_example("trunk_flexion_deg"))]
-    body_mass_kg: Annotated[float | None, _number("body_mass_kg"), Field(None, description="Body mass, kg; null with body_height_m null = the paper's Table 1 body.", **_example("body_mass_kg"))]
-    body_height_m: Annotated[float | None, _number("body_height_m"), Field(None, description="Body height, m; null with body_mass_kg null = the paper's Table 1 body.", **_example("body_height_m"))]
-    num_nodes: Annotated[int, _number("num_nodes", integer=True), Field(100, description="Time nodes of the discretization.", **_example("num_nodes"))]
-    label: Annotated[str | None, BeforeValidator(_label), Field(None, description="A name for dashboards; not part of the cache key.", json_schema_extra={"maxLength": LABEL_MAX_CHARS})]
+    duration_s: Annotated[
+        float,
+        _number("duration_s"),
+        Field(1.8, description="Time from the start of the rise to standing, s.", **_example("duration_s")),
+    ]
+    seat_height_pct: Annotated[
+        float,
+        _number("seat_height_pct"),
+        Field(
+            100.0,
+            description="Seat (hip contact) height as % of knee height; 100 = thigh horizontal.",
+            **_example("seat_height_pct"),
+        ),
+    ]
+    knee_effort_weight: Annotated[
+        float,
+        _number("knee_effort_weight"),
+        Field(
+            1.0,
+            description="The paper's alpha_2 (Eq. 11): cost weight of knee torque; higher = weaker knee.",
+            **_example("knee_effort_weight"),
+        ),
+    ]
+    knee_strength_pct: Annotated[
+        float,
+        _number("knee_strength_pct"),
+        Field(
+            100.0, description="Knee torque bound as % of a healthy adult's.", **_example("knee_strength_pct")
+        ),
+    ]
+    trunk_flexion_deg: Annotated[
+        float,
+        _number("trunk_flexion_deg"),
+        Field(
+            0.0,
+            description="Trunk flexion in the seated start pose, deg (0 = upright).",
+            **_example("trunk_flexion_deg"),
+        ),
+    ]
+    body_mass_kg: Annotated[
+        float | None,
+        _number("body_mass_kg"),
+        Field(
+            None,
+            description="Body mass, kg; null with body_height_m null = the paper's Table 1 body.",
+            **_example("body_mass_kg"),
+        ),
+    ]
+    body_height_m: Annotated[
+        float | None,
+        _number("body_height_m"),
+        Field(
+            None,
+            description="Body height, m; null with body_mass_kg null = the paper's Table 1 body.",
+            **_example("body_height_m"),
+        ),
+    ]
+    num_nodes: Annotated[
+        int,
+        _number("num_nodes", integer=True),
+        Field(100, description="Time nodes of the discretization.", **_example("num_nodes")),
+    ]
+    label: Annotated[
+        str | None,
+        BeforeValidator(_label),
+        Field(
+            None,
+            description="A name for dashboards; not part of the cache key.",
+            json_schema_extra={"maxLength": LABEL_MAX_CHARS},
+        ),
+    ]
 
     @model_validator(mode="after")
     def _fill_body(self) -> Scenario:

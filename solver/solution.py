@@ -1,9 +1,11 @@
 """Post-processing: trajectories by name, reaction forces, phases and peaks, and the JSON form of a result.
 
 Sign conventions of the result (stated in the JSON too):
-- joint angles are anatomical, flexion positive: ankle dorsiflexion, knee, hip, lumbar, thoracic, neck flexion;
+- joint angles are anatomical, flexion positive: ankle dorsiflexion, knee, hip, lumbar, thoracic, neck
+flexion;
 - joint torques are extensor-positive: ankle plantarflexor, knee, hip, lumbar, thoracic and neck extensors;
-- link angles are absolute from the vertical, top tilted forward positive; x forward, y up, origin at the ankle.
+- link angles are absolute from the vertical, top tilted forward positive; x forward, y up, origin at the
+ankle.
 
 | symbol | meaning                                                        | unit  |
 |--------|----------------------------------------------------------------|-------|
@@ -15,6 +17,7 @@ Sign conventions of the result (stated in the JSON too):
 
 from __future__ import annotations
 
+import importlib.metadata
 import json
 from dataclasses import dataclass
 from functools import cache
@@ -34,13 +37,24 @@ RAD2DEG = 180.0 / np.pi
 # u -> extensor-positive torque, per joint (ankle: plantarflexion positive = -u1; knee extension = +u2; ...)
 EXTENSOR_SIGN = np.array([-1.0, 1.0, -1.0, -1.0, -1.0, -1.0])
 ANGLE_NAMES = {
-    "ankle": "dorsiflexion", "knee": "flexion", "hip": "flexion",
-    "lumbar": "flexion", "thoracic": "flexion", "neck": "flexion",
+    "ankle": "dorsiflexion",
+    "knee": "flexion",
+    "hip": "flexion",
+    "lumbar": "flexion",
+    "thoracic": "flexion",
+    "neck": "flexion",
 }
 SEAT_OFF_SHARE_OF_BW = 0.01  # seat-off: the seat force falls below 1 % of body weight (model.md)
 END_OF_EXTENSION_SHARE = 0.05  # hip extension ends when its speed falls below 5 % of its peak (our choice)
 # Both feet's COM relative to the ankle (de Leva body only), scaled with height: ahead of and below the ankle.
 FEET_COM_M = np.array([0.04, -0.05])
+
+
+def package_version() -> str:
+    try:
+        return importlib.metadata.version("sts-optimizer")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown"
 
 
 @cache
@@ -85,9 +99,15 @@ class Solution:
         self.com = (np.einsum("kdi,i->kd", coms, m) + self.body.feet_mass_kg * feet) / m_total
         acc = np.zeros_like(coms)
         acc[1:-1] = (coms[2:] - 2 * coms[1:-1] + coms[:-2]) / h**2  # ends are static equilibria
-        self.seat = np.array([np.asarray(f["seat_force"](qk, vk, self.p)).ravel() for qk, vk in zip(q, v, strict=True)])
+        self.seat = np.array(
+            [np.asarray(f["seat_force"](qk, vk, self.p)).ravel() for qk, vk in zip(q, v, strict=True)]
+        )
         weight = np.array([0.0, GRAVITY_M_S2])
-        self.grf = np.einsum("kdi,i->kd", acc + weight[None, :, None], m) + self.body.feet_mass_kg * weight - self.seat
+        self.grf = (
+            np.einsum("kdi,i->kd", acc + weight[None, :, None], m)
+            + self.body.feet_mass_kg * weight
+            - self.seat
+        )
         self.bw = self.body.weight_N
         tau_pf = -self.u[:, 0]
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -98,10 +118,15 @@ class Solution:
         """Trajectories by name: t_s, pct, angle_deg:<joint>, velocity_deg_s:<joint>, torque_Nm:<joint>,
         link_angle_deg:<link>, com_x_m, com_y_m, seat_fx_N, seat_fy_N, grf_x_N, grf_y_N, cop_x_m."""
         simple = {
-            "t_s": self.t, "pct": 100 * self.t / self.scenario.duration_s,
-            "com_x_m": self.com[:, 0], "com_y_m": self.com[:, 1],
-            "seat_fx_N": self.seat[:, 0], "seat_fy_N": self.seat[:, 1],
-            "grf_x_N": self.grf[:, 0], "grf_y_N": self.grf[:, 1], "cop_x_m": self.cop,
+            "t_s": self.t,
+            "pct": 100 * self.t / self.scenario.duration_s,
+            "com_x_m": self.com[:, 0],
+            "com_y_m": self.com[:, 1],
+            "seat_fx_N": self.seat[:, 0],
+            "seat_fy_N": self.seat[:, 1],
+            "grf_x_N": self.grf[:, 0],
+            "grf_y_N": self.grf[:, 1],
+            "cop_x_m": self.cop,
         }
         if name in simple:
             return simple[name]
@@ -192,18 +217,24 @@ class Solution:
             "joints": list(JOINTS),
             "angle_deg": {j: (self.r[:, i] * RAD2DEG).tolist() for i, j in enumerate(JOINTS)},
             "angle_names": {j: f"{j}_{ANGLE_NAMES[j]}" for j in JOINTS},
-            "angular_velocity_deg_s": {j: (self.r_dot[:, i] * RAD2DEG).tolist() for i, j in enumerate(JOINTS)},
+            "angular_velocity_deg_s": {
+                j: (self.r_dot[:, i] * RAD2DEG).tolist() for i, j in enumerate(JOINTS)
+            },
             "torque_Nm": {j: self.torque[:, i].tolist() for i, j in enumerate(JOINTS)},
             "torque_Nm_per_kg": {j: (self.torque[:, i] / mass).tolist() for i, j in enumerate(JOINTS)},
             "link_angle_deg": {lk: (self.q[:, i] * RAD2DEG).tolist() for i, lk in enumerate(LINKS)},
             "trunk_flexion_deg": self.trunk_flexion_deg().tolist(),
             "joint_positions_m": {
-                "x": self.joints[:, 0, :].tolist(), "y": self.joints[:, 1, :].tolist(),
+                "x": self.joints[:, 0, :].tolist(),
+                "y": self.joints[:, 1, :].tolist(),
                 "points": ["ankle", "knee", "hip", "lumbar", "thoracic", "neck", "head_top"],
             },
             "com_m": {"x": self.com[:, 0].tolist(), "y": self.com[:, 1].tolist()},
             "seat_force_N": {"x": self.seat[:, 0].tolist(), "y": self.seat[:, 1].tolist()},
-            "seat_force_bw": {"x": (self.seat[:, 0] / self.bw).tolist(), "y": (self.seat[:, 1] / self.bw).tolist()},
+            "seat_force_bw": {
+                "x": (self.seat[:, 0] / self.bw).tolist(),
+                "y": (self.seat[:, 1] / self.bw).tolist(),
+            },
             "grf_N": {"x": self.grf[:, 0].tolist(), "y": self.grf[:, 1].tolist()},
             "grf_bw": {"x": (self.grf[:, 0] / self.bw).tolist(), "y": (self.grf[:, 1] / self.bw).tolist()},
             "cop_x_m": [None if np.isnan(c) else float(c) for c in self.cop],
@@ -228,7 +259,8 @@ class Solution:
                     "objective_spread": self.raw.objective_spread,
                 },
                 "stages": [st.__dict__ for st in all_stages],
-                "casadi_version": ca.__version__,
+                "package_version": package_version(),
+                "casadi_version": ca.CasadiMeta.version(),
                 "ipopt_version": ipopt_version(),
                 "model_version": MODEL_VERSION,
                 "settings": SOLVER_SETTINGS,

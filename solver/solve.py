@@ -10,18 +10,18 @@ from __future__ import annotations
 import glob
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from solver.body import N_LINKS
 from solver.codegen import ensure_compiled
 from solver.conditions import COST_SCALE, Conditions, conditions_for
 from solver.exceptions import SolveFailed
 from solver.guess import STARTS, guess
-from solver.body import N_LINKS
 from solver.problem import N_VARS_PER_NODE, BuiltProblem, build_problem
 from solver.version import SOLVER_SETTINGS
 
@@ -59,7 +59,8 @@ def ipopt_version() -> str:
 
 
 class _Listener(ca.Callback):
-    """IPOPT iteration callback; forwards (iteration, objective, violation, elapsed) to whoever listens now."""
+    """IPOPT iteration callback; forwards (iteration, objective, violation, elapsed) to whoever listens
+    now."""
 
     def __init__(self, name: str, nx: int, ng: int, np_: int) -> None:
         ca.Callback.__init__(self)
@@ -92,7 +93,7 @@ class _Listener(ca.Callback):
             return ca.Sparsity.dense(self.np_)
         return ca.Sparsity(0, 0)
 
-    def eval(self, arg: list[ca.DM]) -> list[ca.DM]:
+    def eval(self, arg: Sequence[ca.DM]) -> list[ca.DM]:
         if self.target is not None:
             self.target(float(arg[1]), np.asarray(arg[2]).ravel())
         # A nonzero return stops IPOPT (User_Requested_Stop): one time limit for the whole solve, without
@@ -134,7 +135,9 @@ def _prepare_grid(num_nodes: int) -> Prepared:
     built = build_problem(num_nodes)
     library = ensure_compiled(num_nodes)
     source: Any = str(library) if library is not None else built.nlp
-    listener = _Listener(f"listener{num_nodes}", built.views.size, built.num_constraints, built.nlp["p"].numel())
+    listener = _Listener(
+        f"listener{num_nodes}", built.views.size, built.num_constraints, built.nlp["p"].numel()
+    )
     opts = dict(_BASE_OPTIONS, **{"ipopt.max_wall_time": IPOPT_WALL_CAP_S, "iteration_callback": listener})
     cold = ca.nlpsol(f"sts_cold_{num_nodes}", "ipopt", source, opts)
     warm = ca.nlpsol(f"sts_warm_{num_nodes}", "ipopt", source, dict(opts, **_WARM_OPTIONS))
@@ -220,8 +223,9 @@ def solve_raw(
         target = scenario_obj.with_changes(num_nodes=level)
         name = f"refined{level}"
         try:
-            current = _multistart(target, progress, deadline, [name], seeds={name: seed}, first_width=-1,
-                                  duals={name: duals})
+            current = _multistart(
+                target, progress, deadline, [name], seeds={name: seed}, first_width=-1, duals={name: duals}
+            )
         except SolveFailed as exc:  # the seed did not carry over: search this grid afresh
             if exc.kind == "timed_out":
                 raise
@@ -268,7 +272,13 @@ def _monotone(progress: ProgressFn) -> ProgressFn:
         if info["iteration"] < state["last"]:
             state["offset"] += state["last"]
         state["last"] = info["iteration"]
-        progress(dict(info, iteration=info["iteration"] + state["offset"], elapsed_s=time.perf_counter() - state["t0"]))
+        progress(
+            dict(
+                info,
+                iteration=info["iteration"] + state["offset"],
+                elapsed_s=time.perf_counter() - state["t0"],
+            )
+        )
 
     return forward
 
@@ -317,12 +327,20 @@ def _multistart(
             stages: list[StageRun] = []
             w = seeds[name] if seeds else guess(conds[0], STARTS[name], widths[0])
             lam_x, lam_g = duals[name] if duals else (None, None)
-            for si, (eps, cond) in enumerate(zip(widths, conds, strict=True)):
+            for eps, cond in zip(widths, conds, strict=True):
                 if time.perf_counter() > deadline:
-                    raise SolveFailed("timed_out", f"the time limit was reached before start {name}",
-                                      solver_status="time limit")
+                    raise SolveFailed(
+                        "timed_out",
+                        f"the time limit was reached before start {name}",
+                        solver_status="time limit",
+                    )
                 args: dict[str, Any] = {
-                    "x0": w, "p": cond.params(eps), "lbx": cond.lbx, "ubx": cond.ubx, "lbg": lbg, "ubg": ubg,
+                    "x0": w,
+                    "p": cond.params(eps),
+                    "lbx": cond.lbx,
+                    "ubx": cond.ubx,
+                    "lbg": lbg,
+                    "ubg": ubg,
                 }
                 solver = prepared.cold if lam_x is None else prepared.warm
                 if lam_x is not None:
@@ -334,17 +352,36 @@ def _multistart(
                 w = np.asarray(out["x"]).ravel()
                 lam_x, lam_g = out["lam_x"], out["lam_g"]
                 stages.append(
-                    StageRun(name, eps, stats["return_status"], bool(stats["success"]), int(stats["iter_count"]),
-                             float(out["f"]) * COST_SCALE, time.perf_counter() - t0)
+                    StageRun(
+                        name,
+                        eps,
+                        stats["return_status"],
+                        bool(stats["success"]),
+                        int(stats["iter_count"]),
+                        float(out["f"]) * COST_SCALE,
+                        time.perf_counter() - t0,
+                    )
                 )
                 if stats["return_status"] == "Maximum_WallTime_Exceeded" or (
                     stats["return_status"] == "User_Requested_Stop" and time.perf_counter() > deadline
                 ):
-                    raise SolveFailed("timed_out", "IPOPT stopped at the solve's time limit",
-                                      solver_status=stats["return_status"])
+                    raise SolveFailed(
+                        "timed_out",
+                        "IPOPT stopped at the solve's time limit",
+                        solver_status=stats["return_status"],
+                    )
             last = stages[-1]
-            runs.append(StartRun(name, stages, w, last.objective, last.success,
-                                 np.asarray(lam_x).ravel(), np.asarray(lam_g).ravel()))
+            runs.append(
+                StartRun(
+                    name,
+                    stages,
+                    w,
+                    last.objective,
+                    last.success,
+                    np.asarray(lam_x).ravel(),
+                    np.asarray(lam_g).ravel(),
+                )
+            )
     finally:
         prepared.listener.target = None
         prepared.listener.deadline = None
@@ -354,5 +391,6 @@ def _multistart(
         kind = "infeasible" if any("Infeasible" in r.stages[-1].status for r in runs) else "did_not_converge"
         raise SolveFailed(kind, f"no start converged ({statuses})", solver_status=runs[-1].stages[-1].status)
     best = min(ok, key=lambda r: r.objective)  # min keeps the first of equal objectives
-    return RawSolution(conds[-1], prepared.problem, best.w, best, runs, time.perf_counter() - t_start,
-                       prepared.compiled)
+    return RawSolution(
+        conds[-1], prepared.problem, best.w, best, runs, time.perf_counter() - t_start, prepared.compiled
+    )

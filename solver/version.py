@@ -1,4 +1,5 @@
-"""Versions that enter every cache key: change MODEL_VERSION whenever the numbers a scenario gives may change."""
+"""Versions that enter every cache key: change MODEL_VERSION whenever the numbers a scenario gives may
+change."""
 
 MODEL_VERSION = "1.0.0"
 

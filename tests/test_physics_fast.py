@@ -19,7 +19,14 @@ def _params(body, gravity=9.81, seat_on=0.0, damping=None):
     if damping is not None:
         bp["damping"] = damping
     return LAYOUT.pack(
-        **bp, h=0.018, y_seat=0.0, x_anchor=0.0, eps=0.004, seat_on=seat_on, alpha=np.ones(6), w_rate=0.01,
+        **bp,
+        h=0.018,
+        y_seat=0.0,
+        x_anchor=0.0,
+        eps=0.004,
+        seat_on=seat_on,
+        alpha=np.ones(6),
+        w_rate=0.01,
         cost_scale=1.0,
     )
 
@@ -72,7 +79,10 @@ def _free_swing_functions(body):
     res_fn = ca.Function("res", [q2, q0, q1, psym], [residual])
     step = ca.rootfinder("del_step", "newton", res_fn, {"abstol": 1e-12})
     qs, vs = ca.SX.sym("q", 6), ca.SX.sym("v", 6)
-    acc = ca.solve(F["mass_matrix"](qs, psym), F["generalized_forces"](qs, vs, ca.DM.zeros(6), psym) - F["bias"](qs, vs, psym))
+    acc = ca.solve(
+        F["mass_matrix"](qs, psym),
+        F["generalized_forces"](qs, vs, ca.DM.zeros(6), psym) - F["bias"](qs, vs, psym),
+    )
     acc_fn = ca.Function("acc", [qs, vs, psym], [acc])
     return p, step, acc_fn
 
@@ -104,10 +114,14 @@ def test_del_energy_is_bounded_while_rk4_drifts():
     q, v = q_init.copy(), np.zeros(6)
     rk4_error = 0.0
     for _ in range(steps):
-        k1v = np.asarray(acc(q, v, p)).ravel(); k1q = v
-        k2v = np.asarray(acc(q + 0.5 * h * k1q, v + 0.5 * h * k1v, p)).ravel(); k2q = v + 0.5 * h * k1v
-        k3v = np.asarray(acc(q + 0.5 * h * k2q, v + 0.5 * h * k2v, p)).ravel(); k3q = v + 0.5 * h * k2v
-        k4v = np.asarray(acc(q + h * k3q, v + h * k3v, p)).ravel(); k4q = v + h * k3v
+        k1v = np.asarray(acc(q, v, p)).ravel()
+        k1q = v
+        k2v = np.asarray(acc(q + 0.5 * h * k1q, v + 0.5 * h * k1v, p)).ravel()
+        k2q = v + 0.5 * h * k1v
+        k3v = np.asarray(acc(q + 0.5 * h * k2q, v + 0.5 * h * k2v, p)).ravel()
+        k3q = v + 0.5 * h * k2v
+        k4v = np.asarray(acc(q + h * k3q, v + h * k3v, p)).ravel()
+        k4q = v + h * k3v
         q = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
         v = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
         if not np.all(np.isfinite(q)) or np.abs(v).max() > 1e6:

@@ -76,7 +76,9 @@ def test_weaker_knee_lowers_knee_torque_raises_hip_torque_and_trunk_flexion(solv
     normal, weak = solved(), solved(knee_effort_weight=5)
     assert _peak(weak, "knee") < 0.8 * _peak(normal, "knee")
     assert _peak(weak, "hip") > _peak(normal, "hip")
-    assert weak.to_dict()["peaks"]["trunk_flexion_max_deg"] > normal.to_dict()["peaks"]["trunk_flexion_max_deg"]
+    assert (
+        weak.to_dict()["peaks"]["trunk_flexion_max_deg"] > normal.to_dict()["peaks"]["trunk_flexion_max_deg"]
+    )
 
 
 def test_lower_seat_raises_peak_grf_and_range_of_motion(solved):
@@ -102,8 +104,11 @@ def test_grid_convergence(solved):
         assert abs(pk[200] - pk[100]) / pk[200] < 0.01, (joint, pk)
 
 
-@pytest.mark.xfail(strict=True, reason="measured: J changes 0.58 % from 50 to 100 nodes and 0.61 % from 100 to 200 "
-                   "(the seat-off ripple moves with the grid); open in issue 2")
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: J changes 0.58 % from 50 to 100 nodes and 0.61 % from 100 to 200 "
+    "(the seat-off ripple moves with the grid); open in issue 2",
+)
 def test_grid_convergence_is_monotone(solved):
     j = {n: solved(num_nodes=n).to_dict()["solver"]["objective"] for n in (50, 100, 200)}
     assert abs(j[100] - j[50]) > abs(j[200] - j[100])
