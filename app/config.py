@@ -15,13 +15,19 @@ class Settings(BaseSettings):
 
     redis_url: str = DEFAULT_REDIS_URL
     queue_name: str = QUEUE_NAME
-    redis_timeout_s: float = Field(1.0, gt=0, description="socket connect/read timeout: a dead Redis answers 503 fast")
+    redis_timeout_s: float = Field(
+        1.0, gt=0, description="socket connect/read timeout: a dead Redis answers 503 fast"
+    )
     # RQ's job timeout (work-horse kill) and the solver's time limit sent with each job. IPOPT's limit is per
     # stage, so a solve can take up to ~2 x the limit; the rest covers a first compile for a new node count.
     job_timeout_s: int = Field(900, gt=0)
     solver_time_limit_s: float = Field(300.0, gt=0)
-    job_result_ttl_s: int = Field(3600, description="RQ's own job result; the result itself lives in sts:result:{id}")
-    job_failure_ttl_s: int = Field(86400, description="how long a failed job record is kept (resubmission requeues)")
+    job_result_ttl_s: int = Field(
+        3600, description="RQ's own job result; the result itself lives in sts:result:{id}"
+    )
+    job_failure_ttl_s: int = Field(
+        86400, description="how long a failed job record is kept (resubmission requeues)"
+    )
     max_body_bytes: int = Field(16384, gt=0)
     retry_after_s: int = Field(2, ge=1, description="Retry-After on 202 answers")
     unavailable_retry_after_s: int = Field(5, ge=1, description="Retry-After on 503 answers")

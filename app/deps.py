@@ -18,5 +18,10 @@ def get_redis(request: Request) -> Redis:
 
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 RedisDep = Annotated[Redis, Depends(get_redis)]
-SolveIdPath = Annotated[str, Path(description="the solve id (= the scenario's cache key, 64 hex digits)",
-                                  examples=["64ccc1d279fa081491a908b93330e71c53d8333b2a797ef9ccf9e44d6eb5a3f1"])]
+SolveIdPath = Annotated[
+    str,
+    Path(
+        description="the solve id (= the scenario's cache key, 64 hex digits)",
+        examples=["64ccc1d279fa081491a908b93330e71c53d8333b2a797ef9ccf9e44d6eb5a3f1"],
+    ),
+]

@@ -22,17 +22,32 @@ TYPE_BASE = "https://sts-optimizer.example/problems/"
 class Problem(Exception):
     """Raise from a route to answer with a problem+json."""
 
-    def __init__(self, status: int, title: str, detail: str | None = None, *, slug: str | None = None,
-                 headers: dict[str, str] | None = None, **extra: Any) -> None:
+    def __init__(
+        self,
+        status: int,
+        title: str,
+        detail: str | None = None,
+        *,
+        slug: str | None = None,
+        headers: dict[str, str] | None = None,
+        **extra: Any,
+    ) -> None:
         super().__init__(detail or title)
         self.status, self.title, self.detail, self.slug = status, title, detail, slug
         self.headers = headers or {}
         self.extra = extra
 
 
-def problem_response(status: int, title: str, detail: str | None = None, *, slug: str | None = None,
-                     instance: str | None = None, headers: dict[str, str] | None = None,
-                     **extra: Any) -> Response:
+def problem_response(
+    status: int,
+    title: str,
+    detail: str | None = None,
+    *,
+    slug: str | None = None,
+    instance: str | None = None,
+    headers: dict[str, str] | None = None,
+    **extra: Any,
+) -> Response:
     body: dict[str, Any] = {
         "type": TYPE_BASE + slug if slug else "about:blank",
         "title": title,
@@ -43,8 +58,9 @@ def problem_response(status: int, title: str, detail: str | None = None, *, slug
     if instance is not None:
         body["instance"] = instance
     body.update(extra)
-    return Response(json.dumps(body, allow_nan=False), status_code=status, media_type=PROBLEM_JSON,
-                    headers=headers)
+    return Response(
+        json.dumps(body, allow_nan=False), status_code=status, media_type=PROBLEM_JSON, headers=headers
+    )
 
 
 def _json_safe(v: Any) -> Any:
@@ -71,7 +87,8 @@ def field_errors(errors: list[dict[str, Any]]) -> list[dict[str, Any]]:
         value = err.get("input")
         kind = err.get("type")
         if kind == "extra_forbidden":
-            msg = f"{field} is not a scenario field (value {json.dumps(_json_safe(value))}); unknown fields are rejected"
+            shown = json.dumps(_json_safe(value))
+            msg = f"{field} is not a scenario field (value {shown}); unknown fields are rejected"
         elif kind == "json_invalid":
             field = "body"
             msg = f"the body is not valid JSON: {err.get('ctx', {}).get('error', msg)}"
@@ -87,26 +104,49 @@ def field_errors(errors: list[dict[str, Any]]) -> list[dict[str, Any]]:
 async def _validation_handler(request: Request, exc: RequestValidationError) -> Response:
     errs = field_errors(list(exc.errors()))
     detail = "; ".join(e["message"] for e in errs)
-    return problem_response(422, "Invalid scenario" if request.method == "POST" else "Invalid request", detail,
-                            slug="validation", instance=request.url.path, errors=errs)
+    return problem_response(
+        422,
+        "Invalid scenario" if request.method == "POST" else "Invalid request",
+        detail,
+        slug="validation",
+        instance=request.url.path,
+        errors=errs,
+    )
 
 
 async def _problem_handler(request: Request, exc: Problem) -> Response:
-    return problem_response(exc.status, exc.title, exc.detail, slug=exc.slug, instance=request.url.path,
-                            headers=exc.headers, **exc.extra)
+    return problem_response(
+        exc.status,
+        exc.title,
+        exc.detail,
+        slug=exc.slug,
+        instance=request.url.path,
+        headers=exc.headers,
+        **exc.extra,
+    )
 
 
 async def _http_handler(request: Request, exc: StarletteHTTPException) -> Response:
     titles = {404: "Not found", 405: "Method not allowed", 413: "Request body too large"}
-    return problem_response(exc.status_code, titles.get(exc.status_code, "HTTP error"), str(exc.detail),
-                            instance=request.url.path, headers=getattr(exc, "headers", None))
+    return problem_response(
+        exc.status_code,
+        titles.get(exc.status_code, "HTTP error"),
+        str(exc.detail),
+        instance=request.url.path,
+        headers=getattr(exc, "headers", None),
+    )
 
 
 async def _redis_down_handler(request: Request, exc: Exception) -> Response:
     retry = get_settings().unavailable_retry_after_s
-    return problem_response(503, "Service unavailable", f"the queue and cache (Redis) cannot be reached: {exc}",
-                            slug="redis-unavailable", instance=request.url.path,
-                            headers={"Retry-After": str(retry)})
+    return problem_response(
+        503,
+        "Service unavailable",
+        f"the queue and cache (Redis) cannot be reached: {exc}",
+        slug="redis-unavailable",
+        instance=request.url.path,
+        headers={"Retry-After": str(retry)},
+    )
 
 
 def install_error_handlers(app: FastAPI) -> None:
@@ -128,9 +168,13 @@ class BodyLimitMiddleware:
         if scope["type"] != "http" or scope["method"] in ("GET", "HEAD", "OPTIONS"):
             await self.app(scope, receive, send)
             return
-        too_large = problem_response(413, "Request body too large",
-                                     f"the body may have at most {self.max_bytes} bytes", slug="too-large",
-                                     instance=scope.get("path"))
+        too_large = problem_response(
+            413,
+            "Request body too large",
+            f"the body may have at most {self.max_bytes} bytes",
+            slug="too-large",
+            instance=scope.get("path"),
+        )
         for name, value in scope.get("headers", []):
             if name == b"content-length" and value.isdigit() and int(value) > self.max_bytes:
                 await too_large(scope, receive, send)

@@ -19,8 +19,12 @@ from solver.version import MODEL_VERSION
 @asynccontextmanager
 async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     s = get_settings()
-    app.state.redis = Redis.from_url(s.redis_url, socket_timeout=s.redis_timeout_s,
-                                     socket_connect_timeout=s.redis_timeout_s, health_check_interval=10)
+    app.state.redis = Redis.from_url(
+        s.redis_url,
+        socket_timeout=s.redis_timeout_s,
+        socket_connect_timeout=s.redis_timeout_s,
+        health_check_interval=10,
+    )
     yield
     app.state.redis.close()
 

@@ -23,8 +23,13 @@ def _problem_schemas() -> dict[str, Any]:
 def build_openapi(app: FastAPI) -> dict[str, Any]:
     if app.openapi_schema:
         return app.openapi_schema
-    doc = get_openapi(title=app.title, version=app.version, description=app.description, routes=app.routes,
-                      tags=app.openapi_tags)
+    doc = get_openapi(
+        title=app.title,
+        version=app.version,
+        description=app.description,
+        routes=app.routes,
+        tags=app.openapi_tags,
+    )
     for path_item in doc.get("paths", {}).values():
         for op in path_item.values():
             responses = op.get("responses", {})

@@ -20,7 +20,12 @@ class ScenarioCreate(Scenario):
         json_schema_extra={
             "examples": [
                 {},
-                {"duration_s": 1.3, "seat_height_pct": 80, "knee_effort_weight": 5, "label": "low seat, weak knee"},
+                {
+                    "duration_s": 1.3,
+                    "seat_height_pct": 80,
+                    "knee_effort_weight": 5,
+                    "label": "low seat, weak knee",
+                },
                 {"trunk_flexion_deg": 30, "body_mass_kg": 82, "body_height_m": 1.80, "num_nodes": 100},
             ]
         },
@@ -30,7 +35,9 @@ class ScenarioCreate(Scenario):
 class ProgressPublic(BaseModel):
     iteration: int = Field(description="IPOPT iterations so far, summed over all stages and starts")
     objective: float | None = Field(None, description="objective of the current iterate")
-    constraint_violation: float | None = Field(None, description="max constraint violation of the current iterate")
+    constraint_violation: float | None = Field(
+        None, description="max constraint violation of the current iterate"
+    )
     elapsed_s: float = Field(description="seconds since the solve started")
     stage: int | None = Field(None, description="current stage (start x contact width), 1-based")
     stages: int | None = Field(None, description="number of stages")
@@ -51,7 +58,9 @@ class SolveLinksPublic(BaseModel):
 class SolvePublic(BaseModel):
     """A solve: its status, live progress while running, the result when finished, the error when failed."""
 
-    id: str = Field(description="the cache key: sha256 of the canonical scenario, model version and solver settings")
+    id: str = Field(
+        description="the cache key: sha256 of the canonical scenario, model version and solver settings"
+    )
     status: SolveStatus
     progress: ProgressPublic | None = None
     error: SolveErrorPublic | None = None
@@ -72,7 +81,9 @@ class SolvePublic(BaseModel):
 class FieldErrorPublic(BaseModel):
     field: str = Field(description="the field, dotted for nested locations; 'body' for the whole body")
     message: str = Field(description="names the field, the value and the allowed range")
-    value: Any = Field(None, description="the value sent (non-finite numbers as the strings 'NaN', 'Infinity')")
+    value: Any = Field(
+        None, description="the value sent (non-finite numbers as the strings 'NaN', 'Infinity')"
+    )
 
 
 class ProblemPublic(BaseModel):

@@ -22,8 +22,14 @@ from app.schemas import ScenarioCreate
 from worker import store
 
 API_PREFIX = "/api/v1"
-_QUEUED = {JobStatus.QUEUED, JobStatus.CREATED, JobStatus.DEFERRED, JobStatus.SCHEDULED, JobStatus.READY_TO_ENQUEUE,
-           JobStatus.RATE_LIMITED}
+_QUEUED = {
+    JobStatus.QUEUED,
+    JobStatus.CREATED,
+    JobStatus.DEFERRED,
+    JobStatus.SCHEDULED,
+    JobStatus.READY_TO_ENQUEUE,
+    JobStatus.RATE_LIMITED,
+}
 _FAILED = {JobStatus.FAILED, JobStatus.STOPPED, JobStatus.CANCELED}
 
 
@@ -44,16 +50,26 @@ class SolveState:
 
     def public_json(self) -> bytes:
         """The SolvePublic body, built around the stored result without parsing it (the cache-hit fast path)."""
-        head: dict[str, Any] = {"id": self.id, "status": self.status, "progress": self.progress,
-                                "error": self.error, "links": links(self.id)}
+        head: dict[str, Any] = {
+            "id": self.id,
+            "status": self.status,
+            "progress": self.progress,
+            "error": self.error,
+            "links": links(self.id),
+        }
         text = json.dumps(head, allow_nan=False, separators=(",", ":"))
         if self.result_raw is None:
             return (text[:-1] + ',"result":null}').encode()
         return text[:-1].encode() + b',"result":' + self.result_raw + b"}"
 
     def public_events_status(self) -> dict[str, Any]:
-        return {"id": self.id, "status": self.status, "progress": self.progress, "error": self.error,
-                "links": links(self.id)}
+        return {
+            "id": self.id,
+            "status": self.status,
+            "progress": self.progress,
+            "error": self.error,
+            "links": links(self.id),
+        }
 
 
 def queue_for(conn: Redis, settings: Settings) -> Queue:
@@ -94,9 +110,16 @@ def state(conn: Redis, sid: str) -> SolveState | None:
         raw, progress = store.read_result_and_progress(conn, sid)  # written before the job finished
         if raw is not None:
             return SolveState(sid, "finished", progress=progress, result_raw=raw)
-        return SolveState(sid, "failed", progress=progress,
-                          error={"kind": "worker_error", "message": "the job finished but stored no result",
-                                 "solver_status": None})
+        return SolveState(
+            sid,
+            "failed",
+            progress=progress,
+            error={
+                "kind": "worker_error",
+                "message": "the job finished but stored no result",
+                "solver_status": None,
+            },
+        )
     if status == JobStatus.STARTED:
         return SolveState(sid, "started", progress=progress)
     return SolveState(sid, "queued", progress=None)
@@ -147,6 +170,8 @@ def submit(conn: Redis, scenario: ScenarioCreate, settings: Settings) -> tuple[b
             finally:
                 conn.delete(store.resubmit_lock_key(sid))
         current = state(conn, sid)
-    if current is None:  # the job vanished between the two looks (deleted by a resubmitter): it is queued again
+    if (
+        current is None
+    ):  # the job vanished between the two looks (deleted by a resubmitter): it is queued again
         current = SolveState(sid, "queued")
     return current.status == "finished", current

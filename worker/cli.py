@@ -36,7 +36,8 @@ def _summary(result: dict[str, Any]) -> str:
     lines = [
         f"scenario {result['scenario_id'][:12]}  body {result['body']['name']}  "
         f"{result['body']['total_mass_kg']:.1f} kg",
-        f"{'joint':<10}{'peak |torque| N m':>19}{'N m/kg':>8}{'extensor':>10}{'flexor':>9}{'peak deg/s':>12}{'ROM deg':>9}",
+        f"{'joint':<10}{'peak |torque| N m':>19}{'N m/kg':>8}{'extensor':>10}{'flexor':>9}"
+        f"{'peak deg/s':>12}{'ROM deg':>9}",
     ]
     for joint, pk in peaks["joints"].items():
         lines.append(
@@ -121,16 +122,22 @@ def build_parser() -> argparse.ArgumentParser:
     p_serve.add_argument("--host", default="127.0.0.1", help="address the API listens on (default 127.0.0.1)")
     p_serve.add_argument("--port", type=int, default=8000, help="API port (default 8000)")
     p_serve.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
-    p_serve.add_argument("--data-dir", default=None,
-                         help="keep the private Redis's data (AOF) here; default: ephemeral, in a temporary dir")
+    p_serve.add_argument(
+        "--data-dir",
+        default=None,
+        help="keep the private Redis's data (AOF) here; default: ephemeral, in a temporary dir",
+    )
     p_serve.set_defaults(func=_cmd_serve)
 
     p_worker = sub.add_parser("worker", help="start workers that join an existing Redis (STS_REDIS_URL)")
     p_worker.add_argument("--redis-url", default=None, help="Redis to join (default: STS_REDIS_URL)")
-    p_worker.add_argument("--count", type=int, default=1, help="worker processes (0 = one per core; default 1)")
+    p_worker.add_argument(
+        "--count", type=int, default=1, help="worker processes (0 = one per core; default 1)"
+    )
     p_worker.add_argument("--burst", action="store_true", help="exit when the queue is empty")
-    p_worker.add_argument("--no-prepare", action="store_true",
-                          help="do not build the default node count at start")
+    p_worker.add_argument(
+        "--no-prepare", action="store_true", help="do not build the default node count at start"
+    )
     p_worker.set_defaults(func=_cmd_worker)
     return parser
 

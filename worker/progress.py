@@ -16,8 +16,14 @@ class ProgressWriter:
     Called from the solving thread at every IPOPT iteration; `flush()` writes the last report if it was held back.
     """
 
-    def __init__(self, conn: Redis, scenario_id: str, interval_s: float = 0.15, ttl_s: int | None = 86400,
-                 clock=time.monotonic) -> None:
+    def __init__(
+        self,
+        conn: Redis,
+        scenario_id: str,
+        interval_s: float = 0.15,
+        ttl_s: int | None = 86400,
+        clock=time.monotonic,
+    ) -> None:
         self.conn = conn
         self.scenario_id = scenario_id
         self.interval_s = interval_s

@@ -31,7 +31,10 @@ def prepare_solver(settings: WorkerSettings) -> float:
     prepare(settings.prepare_num_nodes)
     if settings.warmup_solve:
         try:
-            solve(Scenario(num_nodes=settings.prepare_num_nodes), time_limit_s=settings.solver_time_limit_s)
+            solve(
+                Scenario.model_validate({"num_nodes": settings.prepare_num_nodes}),
+                time_limit_s=settings.solver_time_limit_s,
+            )
         except SolveFailed as exc:  # a warm-up only; the worker serves anyway
             log.warning("warm-up solve failed: %s", exc)
     return time.perf_counter() - t0
@@ -50,8 +53,13 @@ def build_worker(settings: WorkerSettings, conn: Redis, name: str | None = None)
     )
 
 
-def run_worker(settings: WorkerSettings | None = None, *, prepare: bool = True, burst: bool = False,
-               name: str | None = None) -> int:
+def run_worker(
+    settings: WorkerSettings | None = None,
+    *,
+    prepare: bool = True,
+    burst: bool = False,
+    name: str | None = None,
+) -> int:
     settings = settings or WorkerSettings()
     logging.basicConfig(level=logging.INFO, format="%(asctime)s worker %(process)d %(message)s")
     if prepare:

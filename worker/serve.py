@@ -41,11 +41,15 @@ def wait_for_port(host: str, port: int, timeout_s: float, proc: subprocess.Popen
     return False
 
 
-def start_redis(data_dir: str | None = None, port: int | None = None) -> tuple[subprocess.Popen, str, str | None]:
+def start_redis(
+    data_dir: str | None = None, port: int | None = None
+) -> tuple[subprocess.Popen, str, str | None]:
     """A private redis-server on 127.0.0.1; returns (process, url, temp dir to remove or None)."""
     exe = shutil.which("redis-server")
     if exe is None:
-        raise SystemExit("redis-server not found: run ./scripts/install (it installs it) or set STS_REDIS_URL")
+        raise SystemExit(
+            "redis-server not found: run ./scripts/install (it installs it) or set STS_REDIS_URL"
+        )
     port = port or free_port()
     tmp = None
     if data_dir:
@@ -55,8 +59,24 @@ def start_redis(data_dir: str | None = None, port: int | None = None) -> tuple[s
     else:
         tmp = workdir = tempfile.mkdtemp(prefix="sts-redis-")
         persistence = ["--appendonly", "no", "--save", ""]
-    cmd = [exe, "--port", str(port), "--bind", "127.0.0.1", "--protected-mode", "yes", "--dir", workdir,
-           "--maxmemory-policy", "noeviction", "--daemonize", "no", "--loglevel", "warning", *persistence]
+    cmd = [
+        exe,
+        "--port",
+        str(port),
+        "--bind",
+        "127.0.0.1",
+        "--protected-mode",
+        "yes",
+        "--dir",
+        workdir,
+        "--maxmemory-policy",
+        "noeviction",
+        "--daemonize",
+        "no",
+        "--loglevel",
+        "warning",
+        *persistence,
+    ]
     proc = subprocess.Popen(cmd, start_new_session=True)
     if not wait_for_port("127.0.0.1", port, 10, proc):
         proc.kill()
@@ -146,16 +166,34 @@ def serve(host: str, port: int, workers: int, data_dir: str | None = None) -> in
             proc, redis_url, tmp = start_redis(data_dir)
             sup.adopt("redis", proc)
             env["STS_REDIS_URL"] = redis_url
-            print(f"started redis-server at {redis_url} ({'AOF in ' + data_dir if data_dir else 'ephemeral'})",
-                  flush=True)
+            print(
+                f"started redis-server at {redis_url} ({'AOF in ' + data_dir if data_dir else 'ephemeral'})",
+                flush=True,
+            )
         for _ in range(workers):
             sup.start("workers", worker_cmd(), env)
-        api = sup.start("api", [sys.executable, "-m", "uvicorn", "app.main:app", "--host", host, "--port",
-                                str(port), "--no-access-log"], env)
+        api = sup.start(
+            "api",
+            [
+                sys.executable,
+                "-m",
+                "uvicorn",
+                "app.main:app",
+                "--host",
+                host,
+                "--port",
+                str(port),
+                "--no-access-log",
+            ],
+            env,
+        )
         shown = "127.0.0.1" if host in ("0.0.0.0", "") else host
         if wait_for_port(shown, port, 30, api):
-            print(f"STS Optimizer is up: http://{shown}:{port}/  (API docs http://{shown}:{port}/docs; "
-                  f"{workers} worker{'s' if workers != 1 else ''}; Ctrl-C stops)", flush=True)
+            print(
+                f"STS Optimizer is up: http://{shown}:{port}/  (API docs http://{shown}:{port}/docs; "
+                f"{workers} worker{'s' if workers != 1 else ''}; Ctrl-C stops)",
+                flush=True,
+            )
         died = sup.watch(stop)
         if died:
             print(f"stopping: {died}", file=sys.stderr, flush=True)

@@ -15,7 +15,7 @@ This module imports nothing but redis and the standard library, so the web proce
 from __future__ import annotations
 
 import json
-from typing import Any
+from typing import Any, cast
 
 from redis import Redis
 
@@ -58,7 +58,8 @@ def write_result(conn: Redis, scenario_id: str, result_json: str, ttl_s: int | N
 
 def read_result_and_progress(conn: Redis, scenario_id: str) -> tuple[bytes | None, dict[str, Any] | None]:
     """Both in one round trip (MGET): the result JSON unparsed, the last progress parsed."""
-    raw, prog = conn.mget(result_key(scenario_id), progress_key(scenario_id))
+    # The connection is made without decode_responses, so Redis answers bytes (redis-py types it bytes | str).
+    raw, prog = cast("list[bytes | None]", conn.mget(result_key(scenario_id), progress_key(scenario_id)))
     return raw, (None if prog is None else json.loads(prog))
 
 
@@ -73,7 +74,7 @@ def runs(conn: Redis, scenario_id: str) -> int:
 
 def read_result_raw(conn: Redis, scenario_id: str) -> bytes | None:
     """The result JSON as stored (bytes), unparsed: the cache-hit path sends it on as it is."""
-    return conn.get(result_key(scenario_id))
+    return cast("bytes | None", conn.get(result_key(scenario_id)))
 
 
 def write_failure(conn: Redis, scenario_id: str, failure: dict[str, Any], ttl_s: int | None) -> None:

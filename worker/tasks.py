@@ -24,7 +24,9 @@ class SolveJobFailed(Exception):
     """Raised so that RQ marks the job failed; the details are already in sts:failure:{id}."""
 
 
-def effective_time_limit_s(requested_s: float | None, settings: WorkerSettings, job_timeout_s: float | None) -> float:
+def effective_time_limit_s(
+    requested_s: float | None, settings: WorkerSettings, job_timeout_s: float | None
+) -> float:
     """The smallest of what the job asks, the worker's own cap, and what fits below RQ's job timeout.
 
     IPOPT's limit applies per stage and the last stage may start just before the budget is spent, so the worst

@@ -9,8 +9,12 @@ from app.schemas import ProblemPublic, ValidationProblemPublic
 PROBLEM = "application/problem+json"
 
 
-def problem(description: str, model: type = ProblemPublic, example: dict[str, Any] | None = None,
-            headers: dict[str, Any] | None = None) -> dict[str, Any]:
+def problem(
+    description: str,
+    model: type = ProblemPublic,
+    example: dict[str, Any] | None = None,
+    headers: dict[str, Any] | None = None,
+) -> dict[str, Any]:
     content: dict[str, Any] = {"schema": {"$ref": f"#/components/schemas/{model.__name__}"}}
     if example is not None:
         content["example"] = example
@@ -20,24 +24,63 @@ def problem(description: str, model: type = ProblemPublic, example: dict[str, An
     return out
 
 
-RETRY_AFTER = {"Retry-After": {"description": "seconds to wait before asking again", "schema": {"type": "integer"}}}
+RETRY_AFTER = {
+    "Retry-After": {"description": "seconds to wait before asking again", "schema": {"type": "integer"}}
+}
 
-NOT_FOUND = problem("No solve with this id", example={
-    "type": "https://sts-optimizer.example/problems/not-found", "title": "Unknown solve", "status": 404,
-    "detail": "no solve with id 0000", "instance": "/api/v1/solves/0000"})
-UNAVAILABLE = problem("Redis (queue and cache) unreachable; retry later", headers=RETRY_AFTER, example={
-    "type": "https://sts-optimizer.example/problems/redis-unavailable", "title": "Service unavailable",
-    "status": 503, "detail": "the queue and cache (Redis) cannot be reached"})
-NOT_FINISHED = problem("The solve has not finished (or failed)", example={
-    "type": "https://sts-optimizer.example/problems/not-finished", "title": "Solve not finished",
-    "status": 409, "detail": "solve 64cc... is started", "solve_status": "started"})
-INVALID = problem("Invalid input; `errors` names each field, value and allowed range", ValidationProblemPublic,
-                  example={
-                      "type": "https://sts-optimizer.example/problems/validation", "title": "Invalid scenario",
-                      "status": 422, "detail": "duration_s = 5 is outside the allowed range 0.8 to 4 s",
-                      "errors": [{"field": "duration_s",
-                                  "message": "duration_s = 5 is outside the allowed range 0.8 to 4 s",
-                                  "value": 5}]})
-TOO_LARGE = problem("The request body is too large", example={
-    "type": "https://sts-optimizer.example/problems/too-large", "title": "Request body too large", "status": 413,
-    "detail": "the body may have at most 16384 bytes"})
+NOT_FOUND = problem(
+    "No solve with this id",
+    example={
+        "type": "https://sts-optimizer.example/problems/not-found",
+        "title": "Unknown solve",
+        "status": 404,
+        "detail": "no solve with id 0000",
+        "instance": "/api/v1/solves/0000",
+    },
+)
+UNAVAILABLE = problem(
+    "Redis (queue and cache) unreachable; retry later",
+    headers=RETRY_AFTER,
+    example={
+        "type": "https://sts-optimizer.example/problems/redis-unavailable",
+        "title": "Service unavailable",
+        "status": 503,
+        "detail": "the queue and cache (Redis) cannot be reached",
+    },
+)
+NOT_FINISHED = problem(
+    "The solve has not finished (or failed)",
+    example={
+        "type": "https://sts-optimizer.example/problems/not-finished",
+        "title": "Solve not finished",
+        "status": 409,
+        "detail": "solve 64cc... is started",
+        "solve_status": "started",
+    },
+)
+INVALID = problem(
+    "Invalid input; `errors` names each field, value and allowed range",
+    ValidationProblemPublic,
+    example={
+        "type": "https://sts-optimizer.example/problems/validation",
+        "title": "Invalid scenario",
+        "status": 422,
+        "detail": "duration_s = 5 is outside the allowed range 0.8 to 4 s",
+        "errors": [
+            {
+                "field": "duration_s",
+                "message": "duration_s = 5 is outside the allowed range 0.8 to 4 s",
+                "value": 5,
+            }
+        ],
+    },
+)
+TOO_LARGE = problem(
+    "The request body is too large",
+    example={
+        "type": "https://sts-optimizer.example/problems/too-large",
+        "title": "Request body too large",
+        "status": 413,
+        "detail": "the body may have at most 16384 bytes",
+    },
+)

@@ -16,8 +16,7 @@ from solver.version import MODEL_VERSION
 router = APIRouter(tags=["health"])
 
 
-@router.get("/health", response_model=HealthPublic, summary="Service health",
-            responses={503: UNAVAILABLE})
+@router.get("/health", response_model=HealthPublic, summary="Service health", responses={503: UNAVAILABLE})
 def health(conn: RedisDep, settings: SettingsDep) -> HealthPublic:
     t0 = time.perf_counter()
     conn.ping()  # raises when Redis is down -> 503 problem+json with Retry-After
@@ -27,8 +26,11 @@ def health(conn: RedisDep, settings: SettingsDep) -> HealthPublic:
     return HealthPublic(
         status="ok",
         redis={"reachable": True, "ping_ms": round(ping_ms, 3)},
-        queue={"name": settings.queue_name, "length": queue.count,
-               "started": queue.started_job_registry.count},
+        queue={
+            "name": settings.queue_name,
+            "length": queue.count,
+            "started": queue.started_job_registry.count,
+        },
         workers={"live": workers},
         model_version=MODEL_VERSION,
     )

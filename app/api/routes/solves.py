@@ -24,16 +24,26 @@ router = APIRouter(prefix="/solves", tags=["solves"])
 
 _BODY_EXAMPLES: dict[str, Any] = {
     "default": {"summary": "the default scenario (all fields at their defaults)", "value": {}},
-    "paper": {"summary": "a paper experiment: fast rise from a low seat with a weak knee",
-              "value": {"duration_s": 1.3, "seat_height_pct": 80, "knee_effort_weight": 5,
-                        "label": "low seat, weak knee"}},
-    "scaled_body": {"summary": "a scaled de Leva body, trunk flexed at the start",
-                    "value": {"body_mass_kg": 82, "body_height_m": 1.8, "trunk_flexion_deg": 30}},
+    "paper": {
+        "summary": "a paper experiment: fast rise from a low seat with a weak knee",
+        "value": {
+            "duration_s": 1.3,
+            "seat_height_pct": 80,
+            "knee_effort_weight": 5,
+            "label": "low seat, weak knee",
+        },
+    },
+    "scaled_body": {
+        "summary": "a scaled de Leva body, trunk flexed at the start",
+        "value": {"body_mass_kg": 82, "body_height_m": 1.8, "trunk_flexion_deg": 30},
+    },
     "out_of_range": {"summary": "rejected: 422, duration_s outside 0.8 to 4 s", "value": {"duration_s": 5}},
     "unknown_field": {"summary": "rejected: 422, unknown field", "value": {"speed": 2}},
     "boolean": {"summary": "rejected: 422, a boolean where a number is meant", "value": {"num_nodes": True}},
-    "not_finite": {"summary": "rejected: 422, NaN / Infinity (sent as the JSON literal NaN)",
-                   "value": {"seat_height_pct": "NaN"}},
+    "not_finite": {
+        "summary": "rejected: 422, NaN / Infinity (sent as the JSON literal NaN)",
+        "value": {"seat_height_pct": "NaN"},
+    },
 }
 
 _SOLVE_HEADERS = {
@@ -58,9 +68,18 @@ def _unknown(sid: str) -> Problem:
     "`Location` and `Retry-After`; identical scenarios get the same id and one solve. A failed id is re-solved.",
     status_code=200,
     responses={
-        200: {"description": "Cache hit: the finished result", "headers": {"Location": _SOLVE_HEADERS["Location"]}},
-        202: {"description": "Accepted: queued (or already running)", "model": SolvePublic, "headers": _SOLVE_HEADERS},
-        413: TOO_LARGE, 422: INVALID, 503: UNAVAILABLE,
+        200: {
+            "description": "Cache hit: the finished result",
+            "headers": {"Location": _SOLVE_HEADERS["Location"]},
+        },
+        202: {
+            "description": "Accepted: queued (or already running)",
+            "model": SolvePublic,
+            "headers": _SOLVE_HEADERS,
+        },
+        413: TOO_LARGE,
+        422: INVALID,
+        503: UNAVAILABLE,
     },
 )
 def create_solve(
@@ -100,11 +119,21 @@ def _sse(event: str, data: dict[str, Any]) -> bytes:
     "objective, constraint violation, elapsed seconds), and a final `status` event (finished or failed) that "
     "ends the stream. The result itself is at the solve's URL.",
     response_class=StreamingResponse,
-    responses={200: {"content": {"text/event-stream": {"schema": {"type": "string"}, "example":
-               'event: progress\ndata: {"iteration":12,"objective":25010.3,"constraint_violation":0.002,'
-               '"elapsed_s":0.4,"stage":1,"stages":6}\n\nevent: status\ndata: {"id":"64cc...",'
-               '"status":"finished"}\n\n'}}, "description": "an event stream"},
-               404: NOT_FOUND, 503: UNAVAILABLE},
+    responses={
+        200: {
+            "content": {
+                "text/event-stream": {
+                    "schema": {"type": "string"},
+                    "example": 'event: progress\ndata: {"iteration":12,"objective":25010.3,'
+                    '"constraint_violation":0.002,"elapsed_s":0.4,"stage":1,"stages":6}\n\n'
+                    'event: status\ndata: {"id":"64cc...","status":"finished"}\n\n',
+                }
+            },
+            "description": "an event stream",
+        },
+        404: NOT_FOUND,
+        503: UNAVAILABLE,
+    },
 )
 async def solve_events(solve_id: SolveIdPath, conn: RedisDep, settings: SettingsDep) -> StreamingResponse:
     first = await run_in_threadpool(solves.state, conn, solve_id)
@@ -112,15 +141,24 @@ async def solve_events(solve_id: SolveIdPath, conn: RedisDep, settings: Settings
         raise _unknown(solve_id)
 
     async def stream() -> AsyncIterator[bytes]:
-        st = first
+        st: solves.SolveState | None = first
         last_status: str | None = None
         last_progress: dict[str, Any] | None = None
         started = last_sent = time.monotonic()
         while True:
             if st is None:
-                yield _sse("status", {"id": solve_id, "status": "failed",
-                                      "error": {"kind": "worker_error", "message": "the job disappeared",
-                                                "solver_status": None}})
+                yield _sse(
+                    "status",
+                    {
+                        "id": solve_id,
+                        "status": "failed",
+                        "error": {
+                            "kind": "worker_error",
+                            "message": "the job disappeared",
+                            "solver_status": None,
+                        },
+                    },
+                )
                 return
             if st.progress is not None and st.progress != last_progress:
                 last_progress = st.progress
@@ -134,7 +172,9 @@ async def solve_events(solve_id: SolveIdPath, conn: RedisDep, settings: Settings
                 return
             now = time.monotonic()
             if now - started > settings.sse_max_duration_s:
-                yield _sse("timeout", {"id": solve_id, "detail": "stream closed; reconnect to keep following"})
+                yield _sse(
+                    "timeout", {"id": solve_id, "detail": "stream closed; reconnect to keep following"}
+                )
                 return
             if now - last_sent > settings.sse_keepalive_s:
                 yield b": keep-alive\n\n"
@@ -143,12 +183,21 @@ async def solve_events(solve_id: SolveIdPath, conn: RedisDep, settings: Settings
             try:
                 st = await run_in_threadpool(solves.state, conn, solve_id)
             except (redis.exceptions.ConnectionError, redis.exceptions.TimeoutError) as exc:
-                yield _sse("error", {"status": 503, "detail": f"Redis cannot be reached: {exc}",
-                                     "retry_after_s": settings.unavailable_retry_after_s})
+                yield _sse(
+                    "error",
+                    {
+                        "status": 503,
+                        "detail": f"Redis cannot be reached: {exc}",
+                        "retry_after_s": settings.unavailable_retry_after_s,
+                    },
+                )
                 return
 
-    return StreamingResponse(stream(), media_type="text/event-stream",
-                             headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"})
+    return StreamingResponse(
+        stream(),
+        media_type="text/event-stream",
+        headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"},
+    )
 
 
 @router.get(
@@ -157,16 +206,28 @@ async def solve_events(solve_id: SolveIdPath, conn: RedisDep, settings: Settings
     description="One row per time node; columns with units in their names (time_s, time_pct, knee_flexion_angle_deg, "
     "knee_torque_Nm, grf_y_bw, ...).",
     response_class=Response,
-    responses={200: {"content": {"text/csv": {"schema": {"type": "string"}}}, "description": "CSV"},
-               404: NOT_FOUND, 409: NOT_FINISHED, 503: UNAVAILABLE},
+    responses={
+        200: {"content": {"text/csv": {"schema": {"type": "string"}}}, "description": "CSV"},
+        404: NOT_FOUND,
+        409: NOT_FINISHED,
+        503: UNAVAILABLE,
+    },
 )
 def solve_csv(solve_id: SolveIdPath, conn: RedisDep) -> Response:
     st = solves.state(conn, solve_id)
     if st is None:
         raise _unknown(solve_id)
     if st.result_raw is None:
-        raise Problem(409, "Solve not finished", f"solve {solve_id} is {st.status}", slug="not-finished",
-                      solve_status=st.status)
+        raise Problem(
+            409,
+            "Solve not finished",
+            f"solve {solve_id} is {st.status}",
+            slug="not-finished",
+            solve_status=st.status,
+        )
     text = result_csv(json.loads(st.result_raw))
-    return Response(text, media_type="text/csv; charset=utf-8",
-                    headers={"Content-Disposition": f'attachment; filename="sts-{solve_id[:12]}.csv"'})
+    return Response(
+        text,
+        media_type="text/csv; charset=utf-8",
+        headers={"Content-Disposition": f'attachment; filename="sts-{solve_id[:12]}.csv"'},
+    )
