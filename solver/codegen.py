@@ -19,9 +19,22 @@ from pathlib import Path
 
 import casadi as ca
 
-from solver import dynamics, problem
+from solver import derivatives, dynamics, problem
 
 COMPILER_FLAGS = ["-O1", "-shared", "-fPIC"]  # -O1: compiles in seconds, runs within a few % of -O3
+
+
+# What IPOPT's interface looks up in a compiled library (nlp_hess_l and nlp_jac_g are our own, from solver.derivatives).
+ORACLE_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_grad", "nlp_hess_l")
+
+
+def nlp_options(built: problem.BuiltProblem) -> dict[str, object]:
+    """Options that shape the generated code: our own assembled Jacobian and Hessian of the Lagrangian."""
+    n = built.num_intervals
+    return {
+        "hess_lag": derivatives.hessian_of_lagrangian(n),
+        "jac_g": derivatives.jacobian_of_constraints(built.nlp, n),
+    }
 
 
 def cache_dir() -> Path:
@@ -33,7 +46,7 @@ def cache_dir() -> Path:
 
 def source_key(num_intervals: int) -> str:
     h = hashlib.sha256()
-    for module in (dynamics, problem):
+    for module in (derivatives, dynamics, problem):
         h.update(Path(module.__file__ or "").read_bytes())
     h.update(ca.CasadiMeta.version().encode())
     h.update(" ".join(COMPILER_FLAGS).encode())
@@ -63,13 +76,21 @@ def ensure_compiled(num_intervals: int) -> Path | None:
             if target.exists():  # another process built it while we waited
                 return target
             built = problem.build_problem(num_intervals)
-            generator = ca.nlpsol("sts_nlp", "ipopt", built.nlp)
+            generator = ca.nlpsol("sts_nlp", "ipopt", built.nlp, nlp_options(built))
             with tempfile.TemporaryDirectory(dir=cache_dir()) as tmp:
                 c_file = Path(tmp) / "sts_nlp.c"
                 cwd = os.getcwd()
                 os.chdir(tmp)
                 try:
-                    generator.generate_dependencies(c_file.name)
+                    # generate_dependencies leaves out a custom hess_lag: emit every oracle function ourselves
+                    gen = ca.CodeGenerator(c_file.name)
+                    nlp = built.nlp
+                    gen.add(
+                        ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]], ["x", "p"], ["f", "g"])
+                    )
+                    for name in ORACLE_FUNCTIONS:
+                        gen.add(generator.get_function(name))
+                    gen.generate()
                 finally:
                     os.chdir(cwd)
                 so_tmp = Path(tmp) / "sts_nlp.so"

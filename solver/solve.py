@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from solver.body import N_LINKS
-from solver.codegen import ensure_compiled
+from solver.codegen import ensure_compiled, nlp_options
 from solver.conditions import COST_SCALE, Conditions, conditions_for
 from solver.exceptions import SolveFailed
 from solver.guess import STARTS, guess
@@ -135,10 +135,13 @@ def _prepare_grid(num_nodes: int) -> Prepared:
     built = build_problem(num_nodes)
     library = ensure_compiled(num_nodes)
     source: Any = str(library) if library is not None else built.nlp
+    extra = {} if library is not None else nlp_options(built)
     listener = _Listener(
         f"listener{num_nodes}", built.views.size, built.num_constraints, built.nlp["p"].numel()
     )
-    opts = dict(_BASE_OPTIONS, **{"ipopt.max_wall_time": IPOPT_WALL_CAP_S, "iteration_callback": listener})
+    opts = dict(
+        _BASE_OPTIONS, **{"ipopt.max_wall_time": IPOPT_WALL_CAP_S, "iteration_callback": listener}, **extra
+    )
     cold = ca.nlpsol(f"sts_cold_{num_nodes}", "ipopt", source, opts)
     warm = ca.nlpsol(f"sts_warm_{num_nodes}", "ipopt", source, dict(opts, **_WARM_OPTIONS))
     prepared = Prepared(built, cold, warm, listener, library is not None, time.perf_counter() - t0)
