@@ -76,7 +76,7 @@ def ensure_compiled(num_intervals: int) -> Path | None:
             if target.exists():  # another process built it while we waited
                 return target
             built = problem.build_problem(num_intervals)
-            generator = ca.nlpsol("sts_nlp", "ipopt", built.nlp, nlp_options(built))
+            generator = ca.nlpsol("sts_nlp", "ipopt", built.nlp, nlp_options(built))  # type: ignore[arg-type]
             with tempfile.TemporaryDirectory(dir=cache_dir()) as tmp:
                 c_file = Path(tmp) / "sts_nlp.c"
                 cwd = os.getcwd()
