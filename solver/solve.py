@@ -215,21 +215,25 @@ def solve_raw(
     history = list(coarse.starts)
     current = coarse
     for level in refinement_levels(n):
+        # Every converged basin is carried to the finer grid and the best is chosen there: which basin is
+        # lowest can change with the grid, and choosing on the coarse grid alone gave non-monotone convergence.
+        lineages = [run for run in current.starts if run.success] or [current.chosen]
         n_prev = current.problem.num_intervals
-        r_c, u_c = current.problem.views.split(current.w)
         prepared = _prepare_grid(level)
-        seed = prepared.problem.views.join(
-            _interp_rows(r_c, n_prev + 1, N_LINKS, level).reshape(-1, N_LINKS),
-            _interp_rows(u_c, n_prev + 1, N_LINKS, level).reshape(-1, N_LINKS),
-        )
-        duals = _refine_duals(current.chosen, n_prev, level)
-        target = scenario_obj.with_changes(num_nodes=level)
-        name = f"refined{level}"
-        try:
-            current = _multistart(
-                target, progress, deadline, [name], seeds={name: seed}, first_width=-1, duals={name: duals}
+        seeds: dict[str, np.ndarray] = {}
+        duals: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        for run in lineages:
+            r_c, u_c = current.problem.views.split(run.w)
+            name = f"{run.name.split('@')[0]}@{level}"
+            seeds[name] = prepared.problem.views.join(
+                _interp_rows(r_c, n_prev + 1, N_LINKS, level).reshape(-1, N_LINKS),
+                _interp_rows(u_c, n_prev + 1, N_LINKS, level).reshape(-1, N_LINKS),
             )
-        except SolveFailed as exc:  # the seed did not carry over: search this grid afresh
+            duals[name] = _refine_duals(run, n_prev, level)
+        target = scenario_obj.with_changes(num_nodes=level)
+        try:
+            current = _multistart(target, progress, deadline, None, seeds=seeds, first_width=-1, duals=duals)
+        except SolveFailed as exc:  # no seed carried over: search this grid afresh
             if exc.kind == "timed_out":
                 raise
             current = _multistart(target, progress, deadline, starts)

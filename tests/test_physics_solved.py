@@ -106,8 +106,8 @@ def test_grid_convergence(solved):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured: J changes 0.58 % from 50 to 100 nodes and 0.61 % from 100 to 200 "
-    "(the seat-off ripple moves with the grid); open in issue 2",
+    reason="measured: J 23908, 23770, 23579, 23220 at 50, 100, 200, 400 nodes: changes 0.58 %, 0.80 %, 1.5 %; "
+    "the stiff seat (about 130 rad/s) is not resolved at these steps; open in issue 2",
 )
 def test_grid_convergence_is_monotone(solved):
     j = {n: solved(num_nodes=n).to_dict()["solver"]["objective"] for n in (50, 100, 200)}
