@@ -1,0 +1,82 @@
+# The whole service in containers: Redis, the API and the solver workers, the latter two from one Dockerfile.
+#   docker compose up --build -d                  # API at http://localhost:8000/
+#   docker compose up -d --scale worker=4         # four solver workers against the one Redis
+# Times: IPOPT stops a solve stage at STS_SOLVER_TIME_LIMIT_S (a solve has about two such stages), RQ kills a job
+# at STS_JOB_TIMEOUT_S, and the worker's stop grace period is longer than that, so that stopping or scaling down
+# lets a running solve finish (warm shutdown) instead of killing it.
+
+x-sts-image: &sts-image
+  build: .
+  image: sts-optimizer:latest
+
+x-sts-environment: &sts-environment
+  STS_REDIS_URL: redis://redis:6379/0
+  STS_QUEUE_NAME: sts-solves
+  STS_JOB_TIMEOUT_S: "900"
+  STS_SOLVER_TIME_LIMIT_S: "300"
+
+services:
+  redis:
+    image: redis:7.2-alpine
+    # AOF: the queue and the results (the cache) survive a restart; noeviction: Redis refuses writes when full
+    # rather than silently dropping queued jobs or results.
+    command:
+      - redis-server
+      - --appendonly
+      - "yes"
+      - --appendfsync
+      - everysec
+      - --maxmemory-policy
+      - noeviction
+    volumes:
+      - redis-data:/data
+    # No ports: only the api and worker containers reach Redis, on the compose network.
+    healthcheck:
+      test: ["CMD", "redis-cli", "ping"]
+      interval: 5s
+      timeout: 3s
+      retries: 10
+      start_period: 5s
+    restart: unless-stopped
+
+  api:
+    <<: *sts-image
+    command: ["uvicorn", "app.main:app", "--host", "0.0.0.0", "--port", "8000", "--proxy-headers"]
+    environment:
+      <<: *sts-environment
+    ports:
+      - "8000:8000"
+    depends_on:
+      redis:
+        condition: service_healthy
+    healthcheck:
+      test:
+        - CMD
+        - python
+        - -c
+        - "import urllib.request; urllib.request.urlopen('http://127.0.0.1:8000/api/v1/health', timeout=3)"
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 10s
+    restart: unless-stopped
+
+  worker:
+    <<: *sts-image
+    # One worker process per container: scale with `--scale worker=N` (or run `sts worker` on other machines
+    # against the same Redis).
+    command: ["sts", "worker"]
+    environment:
+      <<: *sts-environment
+    depends_on:
+      redis:
+        condition: service_healthy
+    # RQ: the first SIGINT is a warm shutdown (finish the running job, take no new one).
+    stop_signal: SIGINT
+    # Longer than the longest solve (STS_JOB_TIMEOUT_S = 900 s, after which RQ kills the job anyway).
+    stop_grace_period: 16m
+    init: true
+    restart: unless-stopped
+
+volumes:
+  redis-data:
