@@ -29,6 +29,12 @@ CONTACT_WIDTHS_M: list[float] = list(SOLVER_SETTINGS["contact_widths_m"])  # typ
 TOLERANCE = 1e-6
 # The multi-start runs on this grid; finer grids start from its optimum, interpolated.
 COARSE_NODES = 50
+# Coarse basins within this share of the best objective are refined and compared on the finer grid.
+LINEAGE_TOLERANCE = 0.05
+# A refinement that needs more IPOPT iterations than this has left its basin: it is stopped and dropped.
+REFINE_MAX_ITER = 100
+# The grid on which the refined coarse basins are compared.
+COMPARE_NODES = 100
 MAX_ITER = 800
 DEFAULT_TIME_LIMIT_S = float(os.environ.get("STS_SOLVER_TIME_LIMIT_S", "300"))
 
@@ -67,6 +73,8 @@ class _Listener(ca.Callback):
         self.nx, self.ng, self.np_ = nx, ng, np_
         self.target: Callable[[float, np.ndarray], None] | None = None
         self.deadline: float | None = None  # time.perf_counter() value past which IPOPT is asked to stop
+        self.budget: int | None = None  # iterations this IPOPT call may take
+        self.calls = 0
         self.construct(name, {})
 
     def get_n_in(self) -> int:
@@ -98,7 +106,9 @@ class _Listener(ca.Callback):
             self.target(float(arg[1]), np.asarray(arg[2]).ravel())
         # A nonzero return stops IPOPT (User_Requested_Stop): one time limit for the whole solve, without
         # rebuilding solvers per limit.
+        self.calls += 1
         stop = self.deadline is not None and time.perf_counter() > self.deadline
+        stop = stop or (self.budget is not None and self.calls > self.budget)
         return [ca.DM(1 if stop else 0)]
 
 
@@ -214,10 +224,19 @@ def solve_raw(
     coarse = _multistart(scenario_obj.with_changes(num_nodes=COARSE_NODES), progress, deadline, starts)
     history = list(coarse.starts)
     current = coarse
-    for level in refinement_levels(n):
+    levels = refinement_levels(n)
+    for level in levels:
         # Every converged basin is carried to the finer grid and the best is chosen there: which basin is
         # lowest can change with the grid, and choosing on the coarse grid alone gave non-monotone convergence.
-        lineages = [run for run in current.starts if run.success] or [current.chosen]
+        # Beyond the first refinement only the best goes on (finer grids cost more; the basins are sorted by
+        # then), and basins far above the best are not worth refining at all. Competing basins get an
+        # iteration budget: one that needs more has left its basin.
+        best = current.chosen.objective
+        lineages = [
+            run
+            for run in current.starts
+            if run.success and run.objective <= best * (1 + LINEAGE_TOLERANCE) and level == levels[0]
+        ] or [current.chosen]
         n_prev = current.problem.num_intervals
         prepared = _prepare_grid(level)
         seeds: dict[str, np.ndarray] = {}
@@ -245,11 +264,13 @@ def solve_raw(
 
 
 def refinement_levels(n: int) -> list[int]:
-    """Grids after the coarse one, doubling up to n: 200 -> [100, 200]; 150 -> [150]."""
-    levels = [COARSE_NODES]
-    while levels[-1] * 2 < n:
-        levels.append(levels[-1] * 2)
-    return levels[1:] + [n]
+    """Grids after the coarse one: 100 nodes (where the coarse basins are compared), then n itself.
+
+    200 -> [100, 200]; 400 -> [100, 400]; 80 -> [80]. Going 100 -> 400 directly took fewer iterations in all
+    than through 200 (80 against 54 + 93)."""
+    if n <= COMPARE_NODES:
+        return [n]
+    return [COMPARE_NODES, n]
 
 
 def _interp_rows(values: np.ndarray, rows: int, width: int, n_fine: int) -> np.ndarray:
@@ -353,6 +374,8 @@ def _multistart(
                 if lam_x is not None:
                     args.update(lam_x0=lam_x, lam_g0=lam_g)
                 t0 = time.perf_counter()
+                prepared.listener.calls = 0
+                prepared.listener.budget = REFINE_MAX_ITER if seeds and len(seeds) > 1 else None
                 out = solver(**args)
                 stats = solver.stats()
                 stage_index += 1
@@ -392,6 +415,7 @@ def _multistart(
     finally:
         prepared.listener.target = None
         prepared.listener.deadline = None
+        prepared.listener.budget = None
     ok = [r for r in runs if r.success]
     if not ok:
         statuses = ", ".join(f"{r.name}: {r.stages[-1].status}" for r in runs)

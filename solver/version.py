@@ -9,7 +9,7 @@ SOLVER_SETTINGS: dict[str, object] = {
     "contact_widths_m": [0.004, 0.0005],
     "starts": ["hold35", "hold25", "hold10"],
     "coarse_nodes": 50,
-    "refinement": "doubling, warm-started with interpolated multipliers",
+    "refinement": "warm-started, multipliers interpolated; basins within 5 % compared at 100 nodes",
     "tol": 1e-8,
     "torque_rate_weight_s2": 0.01,
 }

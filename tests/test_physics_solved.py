@@ -106,7 +106,7 @@ def test_grid_convergence(solved):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured: J 23908, 23770, 23579, 23220 at 50, 100, 200, 400 nodes: changes 0.58 %, 0.80 %, 1.5 %; "
+    reason="measured: J 23908, 23770, 23626, 23230 at 50, 100, 200, 400 nodes: changes 0.58 %, 0.61 %, 1.7 %; "
     "the stiff seat (about 130 rad/s) is not resolved at these steps; open in issue 2",
 )
 def test_grid_convergence_is_monotone(solved):
