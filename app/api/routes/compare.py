@@ -33,17 +33,33 @@ def compare(
 ) -> ComparePublic:
     wanted = list(dict.fromkeys(i.strip() for i in ids.split(",") if i.strip()))
     if not wanted or len(wanted) > settings.compare_max_ids:
-        raise Problem(422, "Invalid request", f"ids must list 1 to {settings.compare_max_ids} solve ids",
-                      slug="validation", errors=[{"field": "ids", "value": ids,
-                                                  "message": f"ids must list 1 to {settings.compare_max_ids} "
-                                                             f"comma-separated solve ids, got {len(wanted)}"}])
+        raise Problem(
+            422,
+            "Invalid request",
+            f"ids must list 1 to {settings.compare_max_ids} solve ids",
+            slug="validation",
+            errors=[
+                {
+                    "field": "ids",
+                    "value": ids,
+                    "message": f"ids must list 1 to {settings.compare_max_ids} "
+                    f"comma-separated solve ids, got {len(wanted)}",
+                }
+            ],
+        )
     results = []
     for sid in wanted:
         st = solves.state(conn, sid)
         if st is None:
             raise Problem(404, "Unknown solve", f"no solve with id {sid}", slug="not-found")
         if st.result_raw is None:
-            raise Problem(409, "Solve not finished", f"solve {sid} is {st.status}", slug="not-finished",
-                          solve_status=st.status, solve_id=sid)
+            raise Problem(
+                409,
+                "Solve not finished",
+                f"solve {sid} is {st.status}",
+                slug="not-finished",
+                solve_status=st.status,
+                solve_id=sid,
+            )
         results.append(json.loads(st.result_raw))
     return ComparePublic.model_validate(compare_figures(results))

@@ -1,0 +1,108 @@
+"""Static assets of the pages: plotly.js from the Python plotly package, the frontend's CSS and JS, the field table.
+
+Nothing is fetched from the internet: plotly.min.js is the one the installed plotly package ships. Our own files are
+revalidated on every load (ETag, `no-cache`); plotly.js is cached for a day (its URL carries the version too).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import plotly
+from fastapi import APIRouter, Request
+from fastapi.responses import Response
+
+from app.errors import Problem
+from solver.scenario import LABEL_MAX_CHARS, PAPER_SUBJECT_HEIGHT_M, PAPER_SUBJECT_MASS_KG, RANGES, Scenario
+
+router = APIRouter(include_in_schema=False)
+STATIC = Path(__file__).resolve().parents[3] / "frontend" / "static"
+PLOTLY_JS = Path(os.path.dirname(plotly.__file__)) / "package_data" / "plotly.min.js"
+TYPES = {
+    ".js": "text/javascript; charset=utf-8",
+    ".css": "text/css; charset=utf-8",
+    ".svg": "image/svg+xml",
+    ".png": "image/png",
+    ".json": "application/json",
+}
+OWN_CACHE = "no-cache"  # revalidate with the ETag: a deploy shows at once
+PLOTLY_CACHE = "public, max-age=86400"
+
+
+def _etag(body: bytes) -> str:
+    return '"' + hashlib.sha256(body).hexdigest()[:32] + '"'
+
+
+def _conditional(request: Request, body: bytes, media_type: str, cache_control: str) -> Response:
+    tag = _etag(body)
+    headers = {"ETag": tag, "Cache-Control": cache_control, "X-Content-Type-Options": "nosniff"}
+    if tag in [t.strip() for t in request.headers.get("if-none-match", "").split(",")]:
+        return Response(status_code=304, headers=headers)
+    return Response(body, media_type=media_type, headers=headers)
+
+
+@cache
+def _plotly_bytes() -> bytes:
+    return PLOTLY_JS.read_bytes()
+
+
+@router.api_route("/static/plotly.min.js", methods=["GET", "HEAD"])
+@router.api_route("/static/plotly-{version}.min.js", methods=["GET", "HEAD"])
+def plotly_js(request: Request, version: str | None = None) -> Response:
+    if version is not None and version != plotly.__version__:
+        raise Problem(404, "Not found", f"this server ships plotly.py {plotly.__version__}", slug="not-found")
+    return _conditional(request, _plotly_bytes(), TYPES[".js"], PLOTLY_CACHE)
+
+
+def field_table() -> dict[str, Any]:
+    """The scenario fields for the form, from solver.scenario's RANGES (the single place the ranges live)."""
+    fields = []
+    for name, (lo, hi, unit, default) in RANGES.items():
+        info = Scenario.model_fields[name]
+        fields.append(
+            {
+                "name": name,
+                "minimum": lo,
+                "maximum": hi,
+                "unit": unit,
+                "default": default,
+                "integer": info.annotation is int,
+                "nullable": default is None,
+                "description": info.description,
+            }
+        )
+    label = Scenario.model_fields["label"]
+    fields.append(
+        {
+            "name": "label",
+            "type": "text",
+            "max_length": LABEL_MAX_CHARS,
+            "default": None,
+            "nullable": True,
+            "description": label.description,
+        }
+    )
+    return {
+        "fields": fields,
+        "paper_subject": {"body_mass_kg": PAPER_SUBJECT_MASS_KG, "body_height_m": PAPER_SUBJECT_HEIGHT_M},
+        "plotly_version": plotly.__version__,
+    }
+
+
+@router.api_route("/static/fields.json", methods=["GET", "HEAD"])
+def fields_json(request: Request) -> Response:
+    body = json.dumps(field_table(), separators=(",", ":")).encode()
+    return _conditional(request, body, TYPES[".json"], OWN_CACHE)
+
+
+@router.api_route("/static/{name:path}", methods=["GET", "HEAD"])
+def static_file(name: str, request: Request) -> Response:
+    path = (STATIC / name).resolve()
+    if STATIC not in path.parents or not path.is_file() or path.suffix not in TYPES:
+        raise Problem(404, "Not found", f"no static file {name}", slug="not-found")
+    return _conditional(request, path.read_bytes(), TYPES[path.suffix], OWN_CACHE)

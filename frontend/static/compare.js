@@ -1,0 +1,173 @@
+// The comparison dashboards: the compare API's Plotly figures, a summary table of peaks and phase timings, PNG and
+// CSV downloads, and the stick figure whose time slider moves a marker on every plot.
+
+import {
+  API, apiJson, color, compareUrl, csvCell, displayLabel, downloadText, el, getCompareSet, problemText,
+  removeFromCompare, slug,
+} from "./common.js";
+import { StickFigure, TimeControl } from "./stick.js";
+import {
+  addTimeMarkers, comMarkerTraces, frameThrottle, moveComMarkers, moveTimeMarkers, PLOT_CONFIG, renderSummaryTable,
+  summaryCsv,
+} from "./views.js";
+
+const FIGURES = [
+  ["torque_Nm", "Joint torques (N·m)"],
+  ["torque_Nm_per_kg", "Joint torques per body mass (N·m/kg)"],
+  ["angle_deg", "Joint angles (deg)"],
+  ["angular_velocity_deg_s", "Joint angular velocities (deg/s)"],
+  ["grf_N", "Ground reaction force (N)"],
+  ["grf_bw", "Ground reaction force (body weights)"],
+  ["seat_force_N", "Seat force (N)"],
+  ["com_m", "Centre of mass path (m)"],
+];
+
+const $ = (id) => document.getElementById(id);
+
+function status(text, kind = "info", extra = null) {
+  const box = $("status");
+  box.hidden = false;
+  box.className = `card status-${kind}`;
+  box.replaceChildren(el("p", {}, text), extra);
+}
+
+function wantedIds() {
+  const q = new URLSearchParams(window.location.search).get("ids");
+  if (q) return [...new Set(q.split(",").map((s) => s.trim()).filter(Boolean))];
+  return getCompareSet().map((x) => x.id);
+}
+
+function plotlyReady() {
+  return new Promise((resolve) => {
+    if (window.Plotly) resolve();
+    else window.addEventListener("load", () => resolve(), { once: true });
+  });
+}
+
+function figureCsv(key, results) {
+  const subs = Object.keys(results[0][key] ?? {});
+  const lines = [["label", "solve_id", "time_pct", "time_s", ...subs.map((s) => `${key}_${s}`)].map(csvCell).join(",")];
+  for (const r of results) {
+    const block = r[key];
+    r.time_pct.forEach((pct, k) => {
+      lines.push([displayLabel(r.label, r.scenario_id), r.scenario_id, pct, r.time_s[k], ...subs.map((s) => block[s][k])]
+        .map(csvCell).join(","));
+    });
+  }
+  return lines.join("\n") + "\n";
+}
+
+function renderSolveList(ids, results) {
+  $("solves").hidden = false;
+  $("solve-list").replaceChildren(...results.map((r, i) => el("li", {},
+    el("span", { class: "swatch", style: `background:${color(i)}`, "aria-hidden": "true" }),
+    el("span", { class: "solve-label", text: displayLabel(r.label, r.scenario_id) }),
+    el("code", { class: "sid", title: r.scenario_id }, r.scenario_id.slice(0, 10)),
+    el("a", { href: `${API}/solves/${r.scenario_id}/result.csv`, download: "" }, "CSV"),
+    el("a", { href: `${API}/solves/${r.scenario_id}` }, "JSON"),
+    el("button", { type: "button", class: "small", "aria-label": `Remove ${displayLabel(r.label, r.scenario_id)} from the comparison`,
+      onclick: () => {
+        removeFromCompare(r.scenario_id);
+        const rest = ids.filter((x) => x !== r.scenario_id);
+        window.location.assign(rest.length ? compareUrl(rest) : "/compare");
+      } }, "Remove"))));
+}
+
+async function drawFigure(section, key, fig, results, tc) {
+  const div = section.querySelector(".plot");
+  const layout = { ...fig.layout, autosize: true };
+  delete layout.width;
+  const data = [...fig.data];
+  let move;
+  if (key === "com_m") {
+    const { traces, idx } = comMarkerTraces(results, data.length);
+    data.push(...traces);
+    move = (p) => moveComMarkers(div, results, idx, p);
+  } else {
+    const idx = addTimeMarkers(layout);
+    move = (p) => moveTimeMarkers(div, idx, p);
+    for (const k of Object.keys(layout).filter((x) => /^xaxis\d*$/.test(x))) layout[k] = { ...layout[k], range: [0, 100] };
+  }
+  await window.Plotly.newPlot(div, data, layout, PLOT_CONFIG);
+  div.dataset.drawn = "true";
+  tc.onChange(frameThrottle(move));
+  if (key !== "com_m") div.on("plotly_click", (d) => { if (d.points?.[0]) tc.set(Number(d.points[0].x)); });
+  else div.on("plotly_click", (d) => { const p = d.points?.[0]?.customdata; if (typeof p === "number") tc.set(p); });
+}
+
+function figureSection(key, title, results) {
+  const name = slug(`sts-${key}`);
+  const section = el("section", { class: "card figure", id: `fig-${key}`, "aria-labelledby": `fig-${key}-h` },
+    el("h2", { id: `fig-${key}-h` }, title),
+    el("div", { class: "plot", "data-figure": key, role: "img", "aria-label": `${title}, one line per solve` }));
+  const png = el("button", { type: "button", class: "png", onclick: () =>
+    window.Plotly.downloadImage(section.querySelector(".plot"), { format: "png", filename: name, scale: 2 }) },
+  "Download PNG");
+  const csv = el("button", { type: "button", class: "csv", onclick: () => downloadText(figureCsv(key, results), `${name}.csv`) },
+    "Download data (CSV)");
+  section.append(el("div", { class: "actions" }, png, csv));
+  return section;
+}
+
+async function main() {
+  const ids = wantedIds();
+  if (!ids.length) {
+    status("Nothing to compare yet. Solve scenarios on the form and add them to the comparison set.", "info",
+      el("p", {}, el("a", { href: "/", class: "button primary" }, "Go to the form")));
+    document.body.dataset.ready = "empty";
+    return;
+  }
+  const [cmp, ...solves] = await Promise.all([
+    apiJson(`${API}/compare?ids=${ids.map(encodeURIComponent).join(",")}`),
+    ...ids.map((id) => apiJson(`${API}/solves/${encodeURIComponent(id)}`)),
+  ]);
+  if (!cmp.ok) {
+    const extra = el("div");
+    solves.forEach((s, i) => {
+      if (s.status === 404) {
+        extra.append(el("p", {}, `Solve ${ids[i].slice(0, 12)}… is unknown to the service (expired or never made). `,
+          el("button", { type: "button", onclick: () => { removeFromCompare(ids[i]);
+            const rest = ids.filter((x) => x !== ids[i]); window.location.assign(rest.length ? compareUrl(rest) : "/compare"); } },
+          "Remove it")));
+      }
+    });
+    if (cmp.status === 409) {
+      status(`${problemText(cmp.body, cmp.status)}; this page reloads when it is done.`, "info", extra);
+      setTimeout(() => window.location.reload(), 3000);
+    } else {
+      status(`The comparison cannot be shown: ${problemText(cmp.body, cmp.status)}`, "error", extra);
+    }
+    document.body.dataset.ready = "error";
+    return;
+  }
+  const results = solves.map((s) => s.body.result);
+  $("status").hidden = true;
+  renderSolveList(ids, results);
+  $("dash").hidden = false;
+  renderSummaryTable($("summary"), results, "Peaks and phase timings, one column per solve");
+  $("summary-csv").addEventListener("click", () => downloadText(summaryCsv(results), "sts-summary.csv"));
+
+  const stick = new StickFigure($("stick"), results);
+  const tc = new TimeControl($("time"), results);
+  tc.onChange((p) => stick.setPct(p));
+  $("stick-legend").replaceChildren(...results.map((r, i) => el("li", {},
+    el("span", { class: "swatch", style: `background:${color(i)}`, "aria-hidden": "true" }),
+    el("span", { class: "solve-label", text: displayLabel(r.label, r.scenario_id) }))));
+
+  await plotlyReady();
+  const figs = cmp.body.figures;
+  const order = [...FIGURES, ...Object.keys(figs).filter((k) => !FIGURES.some(([f]) => f === k)).map((k) => [k, k])];
+  const box = $("figures");
+  for (const [key, title] of order) {
+    if (!figs[key]) continue;
+    const section = figureSection(key, title, results);
+    box.append(section);
+    await drawFigure(section, key, figs[key], results, tc);
+  }
+  document.body.dataset.ready = "compare";
+}
+
+main().catch((err) => {
+  status(`The page failed: ${err.message}`, "error");
+  document.body.dataset.ready = "error";
+});

@@ -1,0 +1,476 @@
+// The clinicians' form: fields grouped for a clinician, presets, inline validation with the API's messages, submit
+// with live progress (Server-Sent Events, polling as the fallback), the result, and the comparison set.
+
+import {
+  addToCompare, API, apiJson, clearCompare, color, compareUrl, COMPARE_MAX, displayLabel, el, escapeHtml, fmt,
+  fmtG, getCompareSet, JOINT_NAMES, loadFields, PHASE_NAMES, problemText, rangeText, removeFromCompare, validateField,
+} from "./common.js";
+import { StickFigure, TimeControl } from "./stick.js";
+import { addTimeMarkers, frameThrottle, moveTimeMarkers, PLOT_CONFIG, renderSummaryTable } from "./views.js";
+
+const GROUPS = [
+  { id: "name", title: "Name", fields: ["label"], note: "Shown in the comparison legends and tables." },
+  { id: "movement", title: "Movement", fields: ["duration_s"] },
+  { id: "seat", title: "Seat", fields: ["seat_height_pct"] },
+  { id: "knee", title: "Knee", fields: ["knee_effort_weight", "knee_strength_pct"],
+    note: "A weak knee: raise the effort weight (knee torque costs more) or lower the strength (a cap on it)." },
+  { id: "trunk", title: "Trunk", fields: ["trunk_flexion_deg"] },
+  { id: "patient", title: "Patient", fields: ["body_mass_kg", "body_height_m"] },
+  { id: "advanced", title: "Advanced", fields: ["num_nodes"], collapsed: true,
+    note: "More nodes: a finer time grid and a slower solve." },
+];
+const TITLES = {
+  label: "Label", duration_s: "Rise duration", seat_height_pct: "Seat height", knee_effort_weight: "Knee effort weight (α₂)",
+  knee_strength_pct: "Knee strength", trunk_flexion_deg: "Initial trunk flexion", body_mass_kg: "Body mass",
+  body_height_m: "Body height", num_nodes: "Time nodes",
+};
+
+const $ = (id) => document.getElementById(id);
+let FIELDS = {};
+let current = null; // {id, events: EventSource, pollTimer}
+
+// --- the form ---------------------------------------------------------------------------------------------------
+function fieldInput(f, paper) {
+  const id = `f-${f.name}`;
+  const hintId = `${id}-hint`;
+  const errId = `${id}-error`;
+  let input;
+  let hint;
+  if (f.type === "text") {
+    input = el("input", { type: "text", id, name: f.name, maxlength: f.max_length * 2, autocomplete: "off",
+      placeholder: "e.g. patient A, low seat" });
+    hint = `Text, at most ${f.max_length} characters; optional. ${f.description}`;
+  } else {
+    const dflt = f.default ?? paper[f.name];
+    input = el("input", { type: "number", id, name: f.name, inputmode: f.integer ? "numeric" : "decimal",
+      step: f.integer ? 1 : "any", min: f.minimum, max: f.maximum, value: f.default ?? "",
+      placeholder: f.default === null ? `paper subject: ${fmtG(dflt)}` : null });
+    const dText = f.default === null ? `empty = the paper's subject (${fmtG(dflt)}${f.unit ? ` ${f.unit}` : ""})`
+      : `default ${fmtG(f.default)}${f.unit ? ` ${f.unit}` : ""}`;
+    hint = `${rangeText(f)}; ${dText}. ${f.description}`;
+  }
+  input.dataset.field = f.name;
+  input.setAttribute("aria-describedby", `${hintId} ${errId}`);
+  input.addEventListener("input", () => checkField(input));
+  input.addEventListener("blur", () => checkField(input));
+  const unit = f.type === "text" ? null : el("span", { class: "unit" }, f.unit || "no unit");
+  return el("div", { class: "field" },
+    el("label", { for: id }, TITLES[f.name] ?? f.name, " ", el("code", { class: "fname" }, f.name)),
+    el("div", { class: "input-row" }, input, unit),
+    el("p", { class: "hint", id: hintId }, hint),
+    el("p", { class: "field-error", id: errId, "aria-live": "polite" }));
+}
+
+function buildForm(table) {
+  FIELDS = Object.fromEntries(table.fields.map((f) => [f.name, f]));
+  const placed = new Set(GROUPS.flatMap((g) => g.fields));
+  const groups = GROUPS.map((g) => ({ ...g, fields: [...g.fields] }));
+  for (const f of table.fields) if (!placed.has(f.name)) groups.at(-1).fields.push(f.name); // new server fields
+  const paper = table.paper_subject;
+  const nodes = groups.map((g) => {
+    const note = g.id === "patient"
+      ? `Leave both empty for the paper's subject (${fmtG(paper.body_mass_kg)} kg, ${fmtG(paper.body_height_m)} m, its `
+        + "Table 1 segments); set either to scale the de Leva (1996) body, the other taking the subject's value."
+      : g.note;
+    const inner = [el("legend", { class: g.collapsed ? "visually-hidden" : null }, g.title), note ? el("p", { class: "note" }, note) : null,
+      ...g.fields.filter((n) => FIELDS[n]).map((n) => fieldInput(FIELDS[n], paper))];
+    if (g.collapsed) {
+      return el("details", { class: `group group-${g.id}`, id: `group-${g.id}` },
+        el("summary", {}, g.title), el("fieldset", {}, ...inner));
+    }
+    return el("fieldset", { class: `group group-${g.id}`, id: `group-${g.id}` }, ...inner);
+  });
+  $("field-groups").replaceChildren(...nodes);
+}
+
+function setFieldError(input, message) {
+  const err = $(`${input.id}-error`);
+  err.textContent = message ?? "";
+  input.setAttribute("aria-invalid", message ? "true" : "false");
+  input.closest(".field").classList.toggle("invalid", Boolean(message));
+  if (message) input.closest("details")?.setAttribute("open", "");
+}
+
+function checkField(input) {
+  const f = FIELDS[input.dataset.field];
+  const { value, error } = validateField(f, input.value, Boolean(input.validity?.badInput));
+  setFieldError(input, error);
+  return { value, error };
+}
+
+function collect() {
+  const body = {};
+  const errors = [];
+  for (const input of document.querySelectorAll("#field-groups [data-field]")) {
+    const { value, error } = checkField(input);
+    if (error) errors.push({ input, error });
+    else if (value !== undefined) body[input.dataset.field] = value;
+  }
+  return { body, errors };
+}
+
+function fill(scenario) {
+  for (const input of document.querySelectorAll("#field-groups [data-field]")) {
+    const f = FIELDS[input.dataset.field];
+    const v = Object.hasOwn(scenario, f.name) ? scenario[f.name] : f.default;
+    input.value = v === null || v === undefined ? "" : String(v);
+    setFieldError(input, null);
+  }
+  $("form-errors").replaceChildren();
+}
+
+function showServerErrors(body, status) {
+  const box = $("form-errors");
+  const list = el("ul");
+  let first = null;
+  for (const e of body?.errors ?? []) {
+    const input = document.querySelector(`#field-groups [data-field="${CSS.escape(String(e.field))}"]`);
+    if (input) {
+      setFieldError(input, e.message);
+      first ??= input;
+    }
+    list.append(el("li", {}, e.message));
+  }
+  box.replaceChildren(el("p", {}, `The service refused the scenario: ${problemText(body, status)}`), list);
+  (first ?? box).focus?.();
+}
+
+// --- presets ----------------------------------------------------------------------------------------------------
+async function buildPresets() {
+  const box = $("presets");
+  const { ok, body, status } = await apiJson(`${API}/presets`);
+  if (!ok) {
+    box.replaceChildren(el("p", { class: "error" }, `Presets unavailable: ${problemText(body, status)}`));
+    return;
+  }
+  box.replaceChildren(...body.presets.map((p) => {
+    const unit = FIELDS[p.varies]?.unit ?? "";
+    return el("div", { class: "preset", role: "group", "aria-label": p.title },
+      el("h3", {}, p.title),
+      el("div", { class: "preset-buttons" },
+        ...p.scenarios.map((sc, k) => el("button", { type: "button", class: "preset-value", "data-preset": p.name,
+          "data-value": p.values[k], "aria-label": `Fill the form: ${sc.label}`,
+          onclick: () => { fill(sc); announce(`Form filled: ${sc.label}`); } },
+        `${fmtG(p.values[k])}${unit ? ` ${unit}` : ""}`)),
+        el("button", { type: "button", class: "run-all", "data-preset": p.name, onclick: () => runAll(p) },
+          `Run all ${p.scenarios.length}`)));
+  }));
+}
+
+function announce(text) {
+  const box = $("form-errors");
+  box.replaceChildren(el("p", { class: "ok" }, text));
+}
+
+async function runAll(preset) {
+  const nodes = collect().body.num_nodes;
+  const ids = [];
+  showRun();
+  setProgress(`Submitting ${preset.scenarios.length} scenarios of “${preset.title}”…`, 0, 1);
+  for (const sc of preset.scenarios) {
+    const body = nodes ? { ...sc, num_nodes: nodes } : sc;
+    const r = await apiJson(`${API}/solves`, { method: "POST", headers: { "Content-Type": "application/json" },
+      body: JSON.stringify(body) });
+    if (!r.ok) { setProgress(`Refused: ${problemText(r.body, r.status)}`, 0, 1); return; }
+    ids.push({ id: r.body.id, label: sc.label });
+  }
+  let done = 0;
+  const wait = async ({ id }) => {
+    for (;;) {
+      const r = await apiJson(`${API}/solves/${id}`);
+      if (r.ok && ["finished", "failed"].includes(r.body.status)) return r.body;
+      await new Promise((res) => setTimeout(res, 400));
+    }
+  };
+  const finals = await Promise.all(ids.map(async (x) => {
+    const s = await wait(x);
+    done += 1;
+    setProgress(`“${preset.title}”: ${done} of ${ids.length} solves done`, done, ids.length);
+    return s;
+  }));
+  const finished = finals.filter((s) => s.status === "finished");
+  for (const s of finished) addToCompare(s.id, s.result.label);
+  if (finished.length < finals.length) {
+    setProgress(`${finals.length - finished.length} of ${finals.length} solves failed; the others were added to the comparison.`, 1, 1);
+    return;
+  }
+  window.location.assign(compareUrl(finished.map((s) => s.id)));
+}
+
+// --- running a solve --------------------------------------------------------------------------------------------
+function showRun() {
+  $("run").hidden = false;
+  $("result").hidden = true;
+  $("result").replaceChildren();
+  $("progress-facts").replaceChildren();
+  $("progress").dataset.progressEvents = "0";
+}
+
+function setProgress(text, value, max) {
+  $("progress-text").textContent = text;
+  const bar = $("progress-bar");
+  bar.max = max || 1;
+  bar.value = value || 0;
+}
+
+function showFacts(p) {
+  const facts = [
+    ["IPOPT iteration", p.iteration],
+    ["Objective", p.objective === null || p.objective === undefined ? "–" : fmt(p.objective, 6)],
+    ["Constraint violation", p.constraint_violation === null || p.constraint_violation === undefined ? "–" : Number(p.constraint_violation).toExponential(2)],
+    ["Elapsed", `${Number(p.elapsed_s ?? 0).toFixed(1)} s`],
+    ["Stage", p.stage ? `${p.stage} of ${p.stages}` : "–"],
+  ];
+  $("progress-facts").replaceChildren(...facts.flatMap(([k, v]) => [el("dt", {}, k), el("dd", {}, String(v))]));
+}
+
+function onProgress(p) {
+  const box = $("progress");
+  box.dataset.progressEvents = String(Number(box.dataset.progressEvents) + 1);
+  setProgress(`Solving: IPOPT iteration ${p.iteration}${p.stage ? `, stage ${p.stage} of ${p.stages}` : ""}`,
+    p.stage ? p.stage - 1 : 0, p.stages || 1);
+  showFacts(p);
+}
+
+function stopFollowing() {
+  if (!current) return;
+  current.events?.close();
+  clearTimeout(current.pollTimer);
+  current = null;
+}
+
+function follow(solve) {
+  stopFollowing();
+  const me = { id: solve.id };
+  current = me;
+  setProgress(solve.status === "started" ? "Solving…" : "Queued: waiting for a worker…", 0, 1);
+  if (!window.EventSource) { poll(me); return; }
+  const es = new EventSource(solve.links.events);
+  me.events = es;
+  es.addEventListener("progress", (e) => { if (current === me) onProgress(JSON.parse(e.data)); });
+  es.addEventListener("status", (e) => {
+    if (current !== me) return;
+    const s = JSON.parse(e.data);
+    if (s.status === "queued") setProgress("Queued: waiting for a worker…", 0, 1);
+    else if (s.status === "started" && !s.progress) setProgress("Solving: preparing…", 0, 1);
+    if (s.status === "finished" || s.status === "failed") { es.close(); fetchFinal(me); }
+  });
+  es.addEventListener("timeout", () => { es.close(); if (current === me) follow({ ...solve, status: "started" }); });
+  es.addEventListener("error", (e) => {
+    if (current !== me) return;
+    es.close();
+    if (e.data) setProgress(`The service is unavailable: ${JSON.parse(e.data).detail}; retrying…`, 0, 1);
+    me.pollTimer = setTimeout(() => poll(me), 1000); // the stream broke: poll instead
+  });
+}
+
+async function poll(me) {
+  if (current !== me) return;
+  const r = await apiJson(`${API}/solves/${me.id}`);
+  if (current !== me) return;
+  if (r.ok && (r.body.status === "finished" || r.body.status === "failed")) { showFinal(r.body); return; }
+  if (r.ok && r.body.progress) onProgress(r.body.progress);
+  me.pollTimer = setTimeout(() => poll(me), 500);
+}
+
+async function fetchFinal(me) {
+  const r = await apiJson(`${API}/solves/${me.id}`);
+  if (current !== me) return;
+  if (!r.ok) { setProgress(`Could not read the result: ${problemText(r.body, r.status)}`, 0, 1); return; }
+  showFinal(r.body);
+}
+
+function showFinal(solve) {
+  stopFollowing();
+  $("submit").disabled = false;
+  if (solve.status === "failed") {
+    const e = solve.error ?? {};
+    setProgress(`Failed (${e.kind ?? "error"}): ${e.message ?? "no message"}`, 0, 1);
+    $("progress").classList.add("failed");
+    if (e.solver_status) $("progress-facts").replaceChildren(el("dt", {}, "Solver status"), el("dd", {}, e.solver_status));
+    return;
+  }
+  const res = solve.result;
+  const s = res.solver;
+  setProgress(`Finished: ${s.iterations} IPOPT iterations, ${Number(s.wall_time_s).toFixed(2)} s (${s.status})`, 1, 1);
+  const facts = [["IPOPT iterations", s.iterations], ["Objective", fmt(s.objective, 6)],
+    ["Max dynamics residual", `${Number(s.max_dynamics_residual_Nm).toExponential(2)} N·m`],
+    ["Wall time", `${Number(s.wall_time_s).toFixed(2)} s`], ["Solver status", s.status]];
+  $("progress-facts").replaceChildren(...facts.flatMap(([k, v]) => [el("dt", {}, k), el("dd", {}, String(v))]));
+  renderResult(solve);
+}
+
+async function submit(ev) {
+  ev.preventDefault();
+  const { body, errors } = collect();
+  $("form-errors").replaceChildren();
+  if (errors.length) {
+    $("form-errors").replaceChildren(el("p", {}, "Please correct the highlighted fields:"),
+      el("ul", {}, ...errors.map((e) => el("li", {}, e.error))));
+    errors[0].input.focus();
+    return;
+  }
+  showRun();
+  $("progress").classList.remove("failed");
+  setProgress("Submitting…", 0, 1);
+  $("submit").disabled = true;
+  let r;
+  try {
+    r = await apiJson(`${API}/solves`, { method: "POST", headers: { "Content-Type": "application/json" },
+      body: JSON.stringify(body) });
+  } catch (err) {
+    $("submit").disabled = false;
+    setProgress(`The service cannot be reached: ${err.message}`, 0, 1);
+    return;
+  }
+  if (r.status === 422) {
+    $("submit").disabled = false;
+    $("run").hidden = true;
+    showServerErrors(r.body, r.status);
+    return;
+  }
+  if (!r.ok) {
+    $("submit").disabled = false;
+    setProgress(`The service refused: ${problemText(r.body, r.status)}`, 0, 1);
+    return;
+  }
+  if (r.status === 200 && r.body.status === "finished") {
+    setProgress("Already solved: the cached result.", 1, 1);
+    showFinal(r.body);
+    return;
+  }
+  follow(r.body);
+}
+
+// --- the result -------------------------------------------------------------------------------------------------
+function renderResult(solve) {
+  const res = solve.result;
+  const box = $("result");
+  box.hidden = false;
+  const name = displayLabel(res.label, res.scenario_id);
+  const inSet = () => getCompareSet().some((x) => x.id === solve.id);
+  const addBtn = el("button", { type: "button", id: "add-compare", class: "primary" });
+  const refresh = () => {
+    addBtn.textContent = inSet() ? "In the comparison set ✓ (remove)" : "Add to comparison";
+    addBtn.setAttribute("aria-pressed", inSet() ? "true" : "false");
+  };
+  addBtn.addEventListener("click", () => {
+    if (inSet()) removeFromCompare(solve.id);
+    else addToCompare(solve.id, res.label);
+    refresh();
+  });
+  refresh();
+  window.addEventListener("comparechange", refresh);
+  const phases = el("ul", { class: "phases" }, ...Object.entries(PHASE_NAMES).map(([k, n]) => {
+    const p = res.phases[k];
+    return el("li", {}, el("strong", {}, `${n}: `), p?.pct === null || p?.pct === undefined ? "not reached"
+      : `${p.pct.toFixed(0)} % (${p.t_s.toFixed(2)} s)`);
+  }));
+  const plot = el("div", { class: "plot", id: "result-plot", role: "img",
+    "aria-label": "Joint torques per body mass over the movement" });
+  const stick = el("div", { class: "stick", id: "result-stick" });
+  const time = el("div", { class: "time", id: "result-time" });
+  const summary = el("div", { id: "result-summary" });
+  const summaryBox = el("details", { class: "summary-box" }, el("summary", {}, "All peaks and phase timings (table)"), summary);
+  box.replaceChildren(
+    el("h3", { class: "result-title" }, "Result: ", el("span", { class: "solve-label", text: name })),
+    el("p", { class: "hint" }, `Solve ${solve.id.slice(0, 12)}…; ${res.scenario.num_nodes} nodes.`),
+    el("div", { class: "actions" }, addBtn,
+      el("a", { class: "button", href: solve.links.csv, download: "" }, "Download CSV"),
+      el("a", { class: "button", href: solve.links.self }, "Result JSON"),
+      el("a", { class: "button", id: "result-open-compare", href: compareUrl(getCompareSet().map((x) => x.id)) }, "Open comparison")),
+    phases,
+    el("div", { class: "result-grid" }, el("div", { class: "stick-panel" }, stick, time), plot),
+    peakList(res), summaryBox);
+  renderSummaryTable(summary, [res], "Peaks and phase timings");
+  const stickFig = new StickFigure(stick, [res]);
+  const tc = new TimeControl(time, [res]);
+  tc.onChange((p) => stickFig.setPct(p));
+  drawResultPlot(plot, res).then((marker) => {
+    const move = frameThrottle((p) => moveTimeMarkers(plot, marker, p));
+    tc.onChange(move);
+    plot.on?.("plotly_click", (d) => { if (d.points?.[0]) tc.set(d.points[0].x); });
+  });
+  box.querySelector("#add-compare").focus({ preventScroll: true });
+  box.scrollIntoView({ behavior: "smooth", block: "start" });
+}
+
+function peakList(res) {
+  const pj = res.peaks.joints;
+  const items = ["ankle", "knee", "hip"].filter((j) => pj[j]).map((j) =>
+    el("li", {}, el("strong", {}, `Peak ${JOINT_NAMES[j].toLowerCase()} torque: `),
+      `${fmt(pj[j].peak_abs_torque_Nm, 3)} N·m (${fmt(pj[j].peak_abs_torque_Nm_per_kg, 3)} N·m/kg)`));
+  items.push(el("li", {}, el("strong", {}, "Vertical GRF max: "), `${fmt(res.peaks.grf_vertical_max_bw, 3)} BW`));
+  return el("ul", { class: "phases peaks" }, ...items);
+}
+
+async function drawResultPlot(div, res) {
+  await plotlyReady();
+  const joints = res.joints;
+  const data = joints.map((j, i) => ({ type: "scatter", mode: "lines", x: res.time_pct, y: res.torque_Nm_per_kg[j],
+    name: escapeHtml(JOINT_NAMES[j] ?? j), line: { color: color(i) } }));
+  const shapes = [];
+  const dash = { seat_off: "dot", max_dorsiflexion: "dash", end_of_extension: "dashdot" };
+  for (const [k, d] of Object.entries(dash)) {
+    const p = res.phases[k]?.pct;
+    if (p !== null && p !== undefined) {
+      shapes.push({ type: "line", xref: "x", yref: "y domain", x0: p, x1: p, y0: 0, y1: 1, line: { dash: d, color: "#666", width: 1 } });
+    }
+  }
+  const layout = { title: { text: "Joint torques (extensor +)<br><sup>dotted: seat-off, dashed: max dorsiflexion, dash-dot: end of extension</sup>" },
+    xaxis: { title: { text: "% of movement" }, range: [0, 100] }, yaxis: { title: { text: "N·m/kg" } },
+    template: undefined, margin: { t: 70, r: 10, l: 60, b: 50 }, shapes, legend: { orientation: "h", y: -0.25 },
+    height: 380 };
+  const marker = addTimeMarkers(layout);
+  await window.Plotly.newPlot(div, data, layout, PLOT_CONFIG);
+  return marker;
+}
+
+export function plotlyReady() {
+  return new Promise((resolve) => {
+    if (window.Plotly) resolve();
+    else window.addEventListener("load", () => resolve(), { once: true });
+  });
+}
+
+// --- the comparison set panel -----------------------------------------------------------------------------------
+function renderSet() {
+  const items = getCompareSet();
+  const list = $("set-list");
+  list.replaceChildren(...items.map((x, i) => el("li", {},
+    el("span", { class: "swatch", style: `background:${color(i)}`, "aria-hidden": "true" }),
+    el("span", { class: "solve-label", text: displayLabel(x.label, x.id) }),
+    el("button", { type: "button", class: "small", "aria-label": `Remove ${displayLabel(x.label, x.id)} from the comparison`,
+      onclick: () => removeFromCompare(x.id) }, "Remove"))));
+  if (!items.length) list.append(el("li", { class: "hint" }, `Empty. Add finished solves (up to ${COMPARE_MAX}).`));
+  const link = $("open-compare");
+  link.href = compareUrl(items.map((x) => x.id));
+  link.classList.toggle("disabled", items.length === 0);
+  link.setAttribute("aria-disabled", items.length === 0 ? "true" : "false");
+  link.textContent = `Open comparison (${items.length})`;
+  const inResult = $("result-open-compare");
+  if (inResult) inResult.href = link.href;
+  $("nav-compare").href = items.length ? link.href : "/compare";
+}
+
+async function main() {
+  renderSet();
+  window.addEventListener("comparechange", renderSet);
+  $("clear-set").addEventListener("click", () => clearCompare());
+  $("open-compare").addEventListener("click", (e) => { if (!getCompareSet().length) e.preventDefault(); });
+  let table;
+  try {
+    table = await loadFields();
+  } catch (err) {
+    $("field-groups").replaceChildren(el("p", { class: "error" }, String(err.message)));
+    return;
+  }
+  buildForm(table);
+  $("scenario-form").addEventListener("submit", submit);
+  $("reset").addEventListener("click", () => fill({}));
+  document.body.dataset.ready = "form";
+  await buildPresets();
+  document.body.dataset.presets = "ready";
+}
+
+main();
