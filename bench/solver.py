@@ -42,8 +42,11 @@ def _one(fields: dict) -> dict:
     return {"wall_s": wall, "iterations": iters, "objective": sol.raw.chosen.objective}
 
 
-def fresh(nodes: int) -> dict:
-    """Import, prepare and solve in a new interpreter; reports its own phases."""
+def fresh(nodes: int, cache_dir: str | None = None) -> dict:
+    """Import, prepare and solve in a new interpreter; reports its own phases.
+
+    With cache_dir set to an empty folder this is the very first solve on a new machine (code generated and
+    compiled for every grid the solve uses)."""
     code = (
         "import time, json; t0 = time.perf_counter();"
         "from solver.solve import prepare;"
@@ -52,7 +55,10 @@ def fresh(nodes: int) -> dict:
         f"r = b._one({{'num_nodes': {nodes}}}); t2 = time.perf_counter();"
         "print(json.dumps({'import_prepare_s': t1 - t0, 'solve_s': r['wall_s'], 'total_s': t2 - t0}))"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    env = dict(os.environ, **({"STS_CACHE_DIR": cache_dir} if cache_dir else {}))
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT, env=env
+    )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -122,6 +128,14 @@ def main() -> None:
             f"{r['iterations']:>11} "
             f"{100 * r['eval_share']:>9.0f}% {r['objective']:>10.1f}"
         )
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as empty:
+        first_ever = fresh(100, cache_dir=empty)
+    print(
+        f"very first solve on a new machine (empty cache), 100 nodes: {first_ever['total_s']:.1f} s "
+        f"(of which prepare incl. code generation and gcc {first_ever['import_prepare_s']:.1f} s)"
+    )
     if not args.no_paper:
         t0 = time.perf_counter()
         results = [(f, _one(dict(f, num_nodes=100))) for f in PAPER]
