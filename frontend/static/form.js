@@ -47,7 +47,8 @@ function fieldInput(f, paper) {
       placeholder: f.default === null ? `paper subject: ${fmtG(dflt)}` : null });
     const dText = f.default === null ? `empty = the paper's subject (${fmtG(dflt)}${f.unit ? ` ${f.unit}` : ""})`
       : `default ${fmtG(f.default)}${f.unit ? ` ${f.unit}` : ""}`;
-    hint = `${rangeText(f)}; ${dText}. ${f.description}`;
+    // the body fields' descriptions speak of null: the Patient group's note says it for a clinician
+    hint = `${rangeText(f)}; ${dText}.` + (f.default === null ? "" : ` ${f.description}`);
   }
   input.dataset.field = f.name;
   input.setAttribute("aria-describedby", `${hintId} ${errId}`);
@@ -144,7 +145,7 @@ async function buildPresets() {
     return;
   }
   box.replaceChildren(...body.presets.map((p) => {
-    const unit = FIELDS[p.varies]?.unit ?? "";
+    const unit = (FIELDS[p.varies]?.unit ?? "").split(" ")[0]; // "80 %", the full unit is in the form
     return el("div", { class: "preset", role: "group", "aria-label": p.title },
       el("h3", {}, p.title),
       el("div", { class: "preset-buttons" },

@@ -188,6 +188,8 @@ def test_two_presets_compared_on_the_dashboards(page, app_server, screenshots):
     )
     assert marker and all(abs(x - 50) < 1e-9 for x in marker), marker
     page.screenshot(path=str(screenshots / "compare.png"), full_page=True)
+    page.screenshot(path=str(screenshots / "compare-top.png"))
+    page.locator("#fig-torque_Nm").screenshot(path=str(screenshots / "compare-torques.png"))
 
     # downloads: a PNG of a figure and its data as CSV
     with page.expect_download() as dl:
