@@ -14,14 +14,20 @@ class Settings(BaseSettings):
     model_config = SettingsConfigDict(env_prefix="STS_", extra="ignore")
 
     redis_url: str = DEFAULT_REDIS_URL
+    redis_password: str = Field("", description="Redis AUTH password (added to redis_url when it has none)")
     queue_name: str = QUEUE_NAME
     redis_timeout_s: float = Field(
         1.0, gt=0, description="socket connect/read timeout: a dead Redis answers 503 fast"
     )
-    # RQ's job timeout (work-horse kill) and the solver's time limit sent with each job. IPOPT's limit is per
-    # stage, so a solve can take up to ~2 x the limit; the rest covers a first compile for a new node count.
+    # RQ's job timeout (work-horse kill) and the solver's time limit sent with each job. The limit covers the
+    # whole solve (IPOPT is stopped at the deadline); the margin covers a first compile and storing the result.
     job_timeout_s: int = Field(900, gt=0)
     solver_time_limit_s: float = Field(300.0, gt=0)
+    job_retries: int = Field(
+        2,
+        ge=0,
+        description="re-runs of a job whose worker died mid-solve (RQ Retry; a solver failure is final)",
+    )
     job_result_ttl_s: int = Field(
         3600, description="RQ's own job result; the result itself lives in sts:result:{id}"
     )
@@ -35,13 +41,23 @@ class Settings(BaseSettings):
     sse_max_duration_s: float = Field(1800.0, gt=0)
     sse_keepalive_s: float = Field(15.0, gt=0)
     compare_max_ids: int = Field(12, ge=1)
+    # Access. STS_API_KEYS: comma-separated keys; when set, every /api/v1 route but /health needs X-API-Key.
+    api_keys: str = Field("", description="comma-separated API keys; empty = the REST API is open")
+    rate_limit_per_min: int = Field(
+        120, ge=0, description="submissions (not cache hits) per client per minute; 0 = no limit"
+    )
+
+    @property
+    def api_key_set(self) -> frozenset[str]:
+        return frozenset(k.strip() for k in self.api_keys.split(",") if k.strip())
 
     @model_validator(mode="after")
     def _time_limit_below_job_timeout(self) -> Settings:
-        if 2 * self.solver_time_limit_s + 30 > self.job_timeout_s:
+        # The solver's limit covers the whole solve; 30 s are kept for a first compile and storing the result.
+        if self.solver_time_limit_s + 30 > self.job_timeout_s:
             raise ValueError(
                 f"STS_SOLVER_TIME_LIMIT_S = {self.solver_time_limit_s:g} s must stay below RQ's job timeout: "
-                f"2 x limit + 30 s must be <= STS_JOB_TIMEOUT_S = {self.job_timeout_s} s"
+                f"limit + 30 s must be <= STS_JOB_TIMEOUT_S = {self.job_timeout_s} s"
             )
         return self
 

@@ -127,6 +127,17 @@ async def _problem_handler(request: Request, exc: Problem) -> Response:
 
 
 async def _http_handler(request: Request, exc: StarletteHTTPException) -> Response:
+    if exc.status_code == 400 and request.method in ("POST", "PUT", "PATCH"):
+        # FastAPI's "error parsing the body" (e.g. bytes that are not UTF-8): an invalid body like any other, 422.
+        msg = f"the body is not valid JSON: {exc.detail}"
+        return problem_response(
+            422,
+            "Invalid scenario",
+            msg,
+            slug="validation",
+            instance=request.url.path,
+            errors=[{"field": "body", "message": msg, "value": None}],
+        )
     titles = {404: "Not found", 405: "Method not allowed", 413: "Request body too large"}
     return problem_response(
         exc.status_code,

@@ -13,14 +13,16 @@ from app.api.routes import pages
 from app.config import get_settings
 from app.errors import install_error_handlers
 from app.openapi import install_openapi
+from app.security import SecurityHeadersMiddleware
 from solver.version import MODEL_VERSION
+from worker import store
 
 
 @asynccontextmanager
 async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     s = get_settings()
     app.state.redis = Redis.from_url(
-        s.redis_url,
+        store.with_password(s.redis_url, s.redis_password),
         socket_timeout=s.redis_timeout_s,
         socket_connect_timeout=s.redis_timeout_s,
         health_check_interval=10,
@@ -37,6 +39,7 @@ app = FastAPI(
     lifespan=lifespan,
 )
 install_error_handlers(app)
+app.add_middleware(SecurityHeadersMiddleware)
 install_openapi(app)
 app.include_router(api_router)
 app.include_router(pages.router)

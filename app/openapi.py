@@ -7,8 +7,10 @@ from typing import Any
 from fastapi import FastAPI
 from fastapi.openapi.utils import get_openapi
 
-from app.api.responses import INVALID, PROBLEM
+from app.api.responses import INVALID, PROBLEM, UNAUTHORIZED
+from app.config import get_settings
 from app.schemas import FieldErrorPublic, ProblemPublic, ValidationProblemPublic
+from app.security import SECURITY_SCHEME
 
 
 def _problem_schemas() -> dict[str, Any]:
@@ -30,11 +32,16 @@ def build_openapi(app: FastAPI) -> dict[str, Any]:
         routes=app.routes,
         tags=app.openapi_tags,
     )
-    for path_item in doc.get("paths", {}).values():
+    keys_required = bool(get_settings().api_key_set)
+    for path, path_item in doc.get("paths", {}).items():
         for op in path_item.values():
             responses = op.get("responses", {})
             if "422" in responses:
                 responses["422"] = INVALID
+            if path.startswith("/api/v1/") and path != "/api/v1/health":
+                responses.setdefault("401", UNAUTHORIZED)
+                if keys_required:
+                    op["security"] = [{"ApiKey": []}]
             for code, resp in responses.items():
                 if code.isdigit() and int(code) >= 400 and PROBLEM in resp.get("content", {}):
                     resp["content"].pop("application/json", None)
@@ -42,6 +49,8 @@ def build_openapi(app: FastAPI) -> dict[str, Any]:
     for name in ("HTTPValidationError", "ValidationError"):
         schemas.pop(name, None)
     schemas.update(_problem_schemas())
+    if keys_required:
+        doc["components"]["securitySchemes"] = {"ApiKey": SECURITY_SCHEME}
     app.openapi_schema = doc
     return doc
 

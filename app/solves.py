@@ -8,11 +8,13 @@ deleted and requeued under a short SET NX lock, so concurrent resubmissions of a
 from __future__ import annotations
 
 import json
+import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 from redis import Redis
-from rq import Queue
+from rq import Queue, Retry
 from rq.exceptions import DuplicateJobError, NoSuchJobError
 from rq.job import Job, JobStatus
 from rq.serializers import JSONSerializer
@@ -31,6 +33,12 @@ _QUEUED = {
     JobStatus.RATE_LIMITED,
 }
 _FAILED = {JobStatus.FAILED, JobStatus.STOPPED, JobStatus.CANCELED}
+_ID = re.compile(r"[0-9a-f]{64}")
+
+
+def is_solve_id(sid: str) -> bool:
+    """Ours: 64 lowercase hex digits (a sha256). Anything else is unknown (404) without asking Redis or RQ."""
+    return _ID.fullmatch(sid) is not None
 
 
 def links(sid: str) -> dict[str, str]:
@@ -96,6 +104,8 @@ def _job_error(job: Job) -> dict[str, Any]:
 
 def state(conn: Redis, sid: str) -> SolveState | None:
     """The id's state, or None when nothing is known about it."""
+    if not is_solve_id(sid):
+        return None
     raw, progress = store.read_result_and_progress(conn, sid)
     if raw is not None:
         return SolveState(sid, "finished", progress=progress, result_raw=raw)
@@ -132,18 +142,30 @@ def _enqueue(queue: Queue, scenario: ScenarioCreate, sid: str, settings: Setting
         timeout=settings.job_timeout_s,
         result_ttl=settings.job_result_ttl_s,
         failure_ttl=settings.job_failure_ttl_s,
+        # A worker killed mid-solve leaves its job abandoned; RQ's maintenance re-enqueues it while retries last.
+        # A solver failure is final (the task sets retries_left = 0 before failing).
+        retry=Retry(max=settings.job_retries) if settings.job_retries > 0 else None,
         description=f"solve {sid[:12]} {scenario.label or ''}".strip(),
         job_id=sid,
         unique=True,
     )
 
 
-def submit(conn: Redis, scenario: ScenarioCreate, settings: Settings) -> tuple[bool, SolveState]:
-    """(cache_hit, state). Enqueues at most one job per id, however many submit at once."""
+def submit(
+    conn: Redis,
+    scenario: ScenarioCreate,
+    settings: Settings,
+    on_miss: Callable[[], None] | None = None,
+) -> tuple[bool, SolveState]:
+    """(cache_hit, state). Enqueues at most one job per id, however many submit at once.
+
+    `on_miss` is called on a cache miss before anything is enqueued (the rate limit: it may raise)."""
     sid = scenario.scenario_id()
     raw, progress = store.read_result_and_progress(conn, sid)
     if raw is not None:
         return True, SolveState(sid, "finished", progress=progress, result_raw=raw)
+    if on_miss is not None:
+        on_miss()
     queue = queue_for(conn, settings)
     try:
         if store.read_failure(conn, sid) is not None and _fetch_job(conn, sid) is None:

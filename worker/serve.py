@@ -1,10 +1,11 @@
 """`sts serve` and `sts worker --count N`: start and supervise the service's processes on one machine.
 
-serve: a private redis-server (unless STS_REDIS_URL is given) bound to 127.0.0.1 on a free port -- ephemeral
-(`--save "" --appendonly no`, in a temporary directory) by default, or with an append-only file in `--data-dir` so
-the queue and results survive a restart; N worker processes; uvicorn. Ctrl-C or SIGTERM stops everything: uvicorn
-first, then the workers (warm shutdown: a running solve may finish; then cold after 5 s,
-since an idle RQ worker only notices a warm shutdown when its blocking dequeue returns), then Redis.
+serve: a private redis-server (unless STS_REDIS_URL is given) bound to loopback only (127.0.0.1 and, where the
+machine has it, ::1) on a free port, with `--requirepass` when STS_REDIS_PASSWORD is set and `noeviction` -- ephemeral
+(`--save "" --appendonly no`, in a temporary directory) by default, or with an append-only file in `--data-dir`
+(`appendfsync everysec`, as in compose) so the queue and results survive a restart; N worker processes; uvicorn.
+Ctrl-C or SIGTERM stops everything: uvicorn first, then the workers (warm shutdown: a running solve may finish; then
+cold after 5 s, since an idle RQ worker only notices a warm shutdown when its blocking dequeue returns), then Redis.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import time
 from pathlib import Path
 
 from worker.settings import WorkerSettings
+from worker.store import redacted, with_password
 
 
 def free_port(host: str = "127.0.0.1") -> int:
@@ -41,30 +43,17 @@ def wait_for_port(host: str, port: int, timeout_s: float, proc: subprocess.Popen
     return False
 
 
-def start_redis(
-    data_dir: str | None = None, port: int | None = None
-) -> tuple[subprocess.Popen, str, str | None]:
-    """A private redis-server on 127.0.0.1; returns (process, url, temp dir to remove or None)."""
-    exe = shutil.which("redis-server")
-    if exe is None:
-        raise SystemExit(
-            "redis-server not found: run ./scripts/install (it installs it) or set STS_REDIS_URL"
-        )
-    port = port or free_port()
-    tmp = None
-    if data_dir:
-        Path(data_dir).mkdir(parents=True, exist_ok=True)
-        persistence = ["--appendonly", "yes", "--save", ""]
-        workdir = data_dir
-    else:
-        tmp = workdir = tempfile.mkdtemp(prefix="sts-redis-")
-        persistence = ["--appendonly", "no", "--save", ""]
-    cmd = [
-        exe,
+def redis_server_args(port: int, workdir: str, persistent: bool, password: str | None = None) -> list[str]:
+    """redis-server's arguments for the service: loopback only, protected mode, noeviction, AOF when persistent."""
+    persistence = (
+        ["--appendonly", "yes", "--appendfsync", "everysec"] if persistent else ["--appendonly", "no"]
+    )
+    args = [
         "--port",
         str(port),
         "--bind",
         "127.0.0.1",
+        "-::1",  # "-": skipped where the machine has no IPv6 loopback
         "--protected-mode",
         "yes",
         "--dir",
@@ -75,13 +64,37 @@ def start_redis(
         "no",
         "--loglevel",
         "warning",
+        "--save",
+        "",
         *persistence,
     ]
+    if password:
+        args += ["--requirepass", password]
+    return args
+
+
+def start_redis(
+    data_dir: str | None = None, port: int | None = None, password: str | None = None
+) -> tuple[subprocess.Popen, str, str | None]:
+    """A private redis-server on loopback; returns (process, url, temp dir to remove or None)."""
+    exe = shutil.which("redis-server")
+    if exe is None:
+        raise SystemExit(
+            "redis-server not found: run ./scripts/install (it installs it) or set STS_REDIS_URL"
+        )
+    port = port or free_port()
+    tmp = None
+    if data_dir:
+        Path(data_dir).mkdir(parents=True, exist_ok=True)
+        workdir = data_dir
+    else:
+        tmp = workdir = tempfile.mkdtemp(prefix="sts-redis-")
+    cmd = [exe, *redis_server_args(port, workdir, bool(data_dir), password)]
     proc = subprocess.Popen(cmd, start_new_session=True)
     if not wait_for_port("127.0.0.1", port, 10, proc):
         proc.kill()
         raise SystemExit(f"redis-server did not start on 127.0.0.1:{port}")
-    return proc, f"redis://127.0.0.1:{port}/0", tmp
+    return proc, with_password(f"redis://127.0.0.1:{port}/0", password), tmp
 
 
 class Supervisor:
@@ -161,13 +174,15 @@ def serve(host: str, port: int, workers: int, data_dir: str | None = None) -> in
     redis_url = env.get("STS_REDIS_URL")
     try:
         if redis_url:
-            print(f"using Redis at {redis_url}", flush=True)
+            print(f"using Redis at {redacted(redis_url)}", flush=True)
         else:
-            proc, redis_url, tmp = start_redis(data_dir)
+            proc, redis_url, tmp = start_redis(data_dir, password=env.get("STS_REDIS_PASSWORD") or None)
             sup.adopt("redis", proc)
             env["STS_REDIS_URL"] = redis_url
             print(
-                f"started redis-server at {redis_url} ({'AOF in ' + data_dir if data_dir else 'ephemeral'})",
+                f"started redis-server at {redacted(redis_url)} "
+                f"({'AOF in ' + data_dir if data_dir else 'ephemeral'}"
+                f"{', password required' if env.get('STS_REDIS_PASSWORD') else ''})",
                 flush=True,
             )
         for _ in range(workers):
@@ -209,7 +224,9 @@ def serve(host: str, port: int, workers: int, data_dir: str | None = None) -> in
 def workers_only(count: int, prepare: bool = True) -> int:
     """`sts worker --count N` with N > 1: N worker processes joining STS_REDIS_URL, supervised."""
     settings = WorkerSettings()
-    print(f"starting {count} workers on {settings.redis_url} queue {settings.queue_name}", flush=True)
+    print(
+        f"starting {count} workers on {redacted(settings.redis_url)} queue {settings.queue_name}", flush=True
+    )
     sup = Supervisor()
     stop = [False]
     _install_stop_handlers(stop)

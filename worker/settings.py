@@ -12,9 +12,10 @@ class WorkerSettings(BaseSettings):
     model_config = SettingsConfigDict(env_prefix="STS_", extra="ignore")
 
     redis_url: str = DEFAULT_REDIS_URL
+    redis_password: str = Field("", description="Redis AUTH password (added to redis_url when it has none)")
     queue_name: str = QUEUE_NAME
-    # The worker's own cap on IPOPT's wall time per stage; the job may ask for less (the API passes its limit),
-    # and the task keeps it below the job's RQ timeout in any case.
+    # The worker's own cap on a whole solve's wall time; the job may ask for less (the API passes its limit), and
+    # the task keeps it below the job's RQ timeout in any case.
     solver_time_limit_s: float = Field(300.0, gt=0)
     # Margin kept between the solver's worst case and RQ's job timeout (post-processing, a first compile).
     timeout_margin_s: float = Field(30.0, ge=0)
@@ -22,10 +23,13 @@ class WorkerSettings(BaseSettings):
     progress_ttl_s: int = 86400
     failure_ttl_s: int = 86400
     result_ttl_s: int = Field(0, ge=0, description="0 = results never expire (they are the cache)")
-    # Liveness: a worker that stops heart-beating for worker_ttl_s is dead; its job is then abandoned and found
-    # by the maintenance pass. The heartbeat runs in the parent while the work horse solves.
-    worker_ttl_s: int = 35
-    job_monitoring_interval_s: int = 10
-    maintenance_interval_s: int = 60
+    # Liveness: the parent heart-beats every job_monitoring_interval_s while its work horse solves; a started
+    # job whose heartbeat is older than interval + heartbeat_grace_s is abandoned (its worker died) and the next
+    # maintenance pass of any live worker (every maintenance_interval_s; an idle worker wakes every
+    # worker_ttl_s - 15 s) re-enqueues it through its Retry: a killed worker's job runs again within ~40 s.
+    worker_ttl_s: int = Field(20, ge=16)
+    job_monitoring_interval_s: int = Field(5, ge=1)
+    heartbeat_grace_s: int = Field(15, ge=2)
+    maintenance_interval_s: int = Field(10, ge=1)
     prepare_num_nodes: int = 100  # the default scenario's node count, built (and compiled) at start
     warmup_solve: bool = True  # and solved once, unstored, so that forked work horses start warm

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 from typing import Any, cast
+from urllib.parse import quote, urlsplit, urlunsplit
 
 from redis import Redis
 
@@ -26,6 +27,26 @@ TASK = "worker.tasks.run_solve"  # the API enqueues by this dotted name; it neve
 
 
 RUNS_KEY = f"{PREFIX}:runs"
+
+
+def with_password(url: str, password: str | None) -> str:
+    """`url` with Redis AUTH `password` (STS_REDIS_PASSWORD) added, unless empty or the URL already has one."""
+    if not password:
+        return url
+    parts = urlsplit(url)
+    if parts.password or "@" in parts.netloc:
+        return url
+    return urlunsplit(parts._replace(netloc=f":{quote(password, safe='')}@{parts.netloc}"))
+
+
+def redacted(url: str) -> str:
+    """`url` fit for a log line: any password replaced by ***."""
+    parts = urlsplit(url)
+    if parts.password is None:
+        return url
+    host = parts.netloc.rsplit("@", 1)[1]
+    user = parts.username or ""
+    return urlunsplit(parts._replace(netloc=f"{user}:***@{host}"))
 
 
 def result_key(scenario_id: str) -> str:

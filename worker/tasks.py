@@ -29,14 +29,15 @@ def effective_time_limit_s(
 ) -> float:
     """The smallest of what the job asks, the worker's own cap, and what fits below RQ's job timeout.
 
-    IPOPT's limit applies per stage and the last stage may start just before the budget is spent, so the worst
-    case is about twice the limit: keep 2 x limit + margin under the job timeout (RQ cannot interrupt native code).
+    The solver's limit covers the whole solve (IPOPT is stopped through its iteration callback at the deadline),
+    so limit + margin must fit under RQ's job timeout (RQ cannot interrupt native code; the margin covers a first
+    compile for a new node count and storing the result).
     """
     limit = settings.solver_time_limit_s
     if requested_s is not None:
         limit = min(limit, float(requested_s))
     if job_timeout_s is not None and job_timeout_s > 0:
-        limit = min(limit, max((float(job_timeout_s) - settings.timeout_margin_s) / 2.0, 0.01))
+        limit = min(limit, max(float(job_timeout_s) - settings.timeout_margin_s, 0.01))
     return limit
 
 
@@ -62,6 +63,8 @@ def run_solve(scenario: dict[str, Any], time_limit_s: float | None = None) -> di
     try:
         solution = solve(sc, progress=progress, time_limit_s=limit)
     except SolveFailed as exc:
+        if job is not None:
+            job.retries_left = 0  # a solver failure is the scenario's answer: final, never retried by RQ
         progress.flush()
         store.write_failure(conn, sid, exc.as_dict(), settings.failure_ttl_s)
         raise SolveJobFailed(f"{exc.kind}: {exc.message} (solver status {exc.solver_status})") from None

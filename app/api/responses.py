@@ -84,3 +84,22 @@ TOO_LARGE = problem(
         "detail": "the body may have at most 16384 bytes",
     },
 )
+UNAUTHORIZED = problem(
+    "No or an invalid X-API-Key (only when the service is configured with STS_API_KEYS)",
+    example={
+        "type": "https://sts-optimizer.example/problems/unauthorized",
+        "title": "API key required",
+        "status": 401,
+        "detail": "send a valid key in the X-API-Key header",
+    },
+)
+RATE_LIMITED = problem(
+    "Too many new submissions from this client (STS_RATE_LIMIT_PER_MIN); retry after Retry-After seconds",
+    headers=RETRY_AFTER,
+    example={
+        "type": "https://sts-optimizer.example/problems/rate-limited",
+        "title": "Too many submissions",
+        "status": 429,
+        "detail": "at most 120 new submissions per minute per client; retry in 12 s",
+    },
+)

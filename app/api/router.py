@@ -1,11 +1,14 @@
-"""The /api/v1 router: every API route, assembled."""
+"""The /api/v1 router: every API route, assembled. All but /health need an API key when STS_API_KEYS is set."""
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Depends
 
 from app.api.routes import compare, health, presets, solves
+from app.security import require_api_key
 
 api_router = APIRouter(prefix="/api/v1")
-api_router.include_router(solves.router)
-api_router.include_router(compare.router)
-api_router.include_router(presets.router)
+_protected = [Depends(require_api_key)]
+api_router.include_router(solves.router, dependencies=_protected)
+api_router.include_router(compare.router, dependencies=_protected)
+api_router.include_router(presets.router, dependencies=_protected)
+# /health stays open: load balancers and compose's healthcheck probe it without a key; it shows no data.
 api_router.include_router(health.router)

@@ -44,7 +44,7 @@ def test_time_limit_stays_below_the_job_timeout():
     s = WorkerSettings(solver_time_limit_s=300, timeout_margin_s=30)
     assert effective_time_limit_s(None, s, None) == 300
     assert effective_time_limit_s(10, s, 900) == 10
-    assert effective_time_limit_s(None, s, 330) == 150  # 2 x 150 + 30 = 330
+    assert effective_time_limit_s(None, s, 200) == 170  # the limit covers the whole solve: 170 + 30 = 200
     assert effective_time_limit_s(1000, s, 900) == 300
 
 
@@ -52,7 +52,7 @@ def test_api_settings_refuse_a_time_limit_above_the_job_timeout():
     from app.config import Settings
 
     with pytest.raises(ValueError, match="below RQ's job timeout"):
-        Settings(solver_time_limit_s=500, job_timeout_s=900)
+        Settings(solver_time_limit_s=880, job_timeout_s=900)
     assert Settings(solver_time_limit_s=300, job_timeout_s=900).job_timeout_s == 900
 
 

@@ -9,16 +9,25 @@ from collections.abc import AsyncIterator
 from typing import Annotated, Any
 
 import redis.exceptions
-from fastapi import APIRouter, Body
+from fastapi import APIRouter, Body, Request
 from starlette.concurrency import run_in_threadpool
 from starlette.responses import Response, StreamingResponse
 
 from app import solves
-from app.api.responses import INVALID, NOT_FINISHED, NOT_FOUND, RETRY_AFTER, TOO_LARGE, UNAVAILABLE
+from app.api.responses import (
+    INVALID,
+    NOT_FINISHED,
+    NOT_FOUND,
+    RATE_LIMITED,
+    RETRY_AFTER,
+    TOO_LARGE,
+    UNAVAILABLE,
+)
 from app.deps import RedisDep, SettingsDep, SolveIdPath
 from app.errors import Problem
 from app.export import result_csv
 from app.schemas import ScenarioCreate, SolvePublic
+from app.security import check_rate_limit, client_id
 
 router = APIRouter(prefix="/solves", tags=["solves"])
 
@@ -65,7 +74,8 @@ def _unknown(sid: str) -> Problem:
     response_model=SolvePublic,
     summary="Submit a scenario",
     description="Validates and hashes the scenario. Cached: `200` with the finished result. Otherwise `202` with "
-    "`Location` and `Retry-After`; identical scenarios get the same id and one solve. A failed id is re-solved.",
+    "`Location` and `Retry-After`; identical scenarios get the same id and one solve. A failed id is re-solved. "
+    "Submissions that are not cache hits are rate limited per client (`429` with `Retry-After`).",
     status_code=200,
     responses={
         200: {
@@ -79,15 +89,20 @@ def _unknown(sid: str) -> Problem:
         },
         413: TOO_LARGE,
         422: INVALID,
+        429: RATE_LIMITED,
         503: UNAVAILABLE,
     },
 )
 def create_solve(
     scenario: Annotated[ScenarioCreate, Body(openapi_examples=_BODY_EXAMPLES)],
+    request: Request,
     conn: RedisDep,
     settings: SettingsDep,
 ) -> Response:
-    hit, st = solves.submit(conn, scenario, settings)
+    client = client_id(request)
+    hit, st = solves.submit(
+        conn, scenario, settings, on_miss=lambda: check_rate_limit(conn, client, settings)
+    )
     location = solves.links(st.id)["self"]
     if hit:
         return _json(st.public_json(), 200, {"Location": location})
