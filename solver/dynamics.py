@@ -35,9 +35,12 @@ SEAT_ALPHA_PER_M = 750.0
 SEAT_BETA_NS_M = 4000.0
 # The exponent is capped (penetration reaches centimetres during iterations) and continued linearly beyond it.
 SEAT_FORCE_CAP_N = 3000.0
-# Horizontal seat force: stiff spring-damper around where the hip sat, saturating like friction (our choice).
-SEAT_X_STIFFNESS_N_M = 2.0e4
+# Horizontal seat force: a compliant spring-damper around where the hip sat (a cushion's shear, 1 cm per 50 N),
+# saturating like friction (our choice). A stiffer one (2e4 N/m, 4000 N s/m) made stick-slip events that the
+# grid could not resolve: J then changed 0.6 % per doubling of the nodes instead of converging.
+SEAT_X_STIFFNESS_N_M = 5.0e3
 SEAT_X_MAX_N = 200.0
+SEAT_X_DAMPING_NS_M = 500.0
 # Far from the seat even the exponential spring's tail is switched off, so a standing body feels nothing.
 SEAT_FAR_M = 0.02
 # Smooth max(F, 0): the damper must never pull the hip down into the seat.
@@ -179,7 +182,7 @@ def seat_force(q: ca.SX, v: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
     fx = (
         -contact
         * SEAT_X_MAX_N
-        * ca.tanh((SEAT_X_STIFFNESS_N_M * dx + SEAT_BETA_NS_M * hip_vel[0]) / SEAT_X_MAX_N)
+        * ca.tanh((SEAT_X_STIFFNESS_N_M * dx + SEAT_X_DAMPING_NS_M * hip_vel[0]) / SEAT_X_MAX_N)
     )
     return par["seat_on"] * ca.vertcat(fx, fy)
 

@@ -33,6 +33,10 @@ COARSE_NODES = 50
 LINEAGE_TOLERANCE = 0.05
 # A refinement that needs more IPOPT iterations than this has left its basin: it is stopped and dropped.
 REFINE_MAX_ITER = 100
+# A cold start from a guess sometimes wanders for hundreds of iterations where a neighbouring path takes fifty
+# (IPOPT's path is chaotic in this nonconvex problem): cap it, then retry with a smaller initial barrier
+# parameter, then without a cap. (solver, iteration budget) per rung; budgets in iterations keep it deterministic.
+COLD_LADDER: tuple[tuple[str, int | None], ...] = (("cold", 150), ("retry", 300), ("cold", None))
 # The grid on which the refined coarse basins are compared.
 COMPARE_NODES = 100
 MAX_ITER = 800
@@ -51,6 +55,7 @@ _BASE_OPTIONS: dict[str, Any] = {
     "ipopt.mumps_scaling": 0,
     "ipopt.mumps_permuting_scaling": 0,
 }
+_RETRY_OPTIONS: dict[str, Any] = {"ipopt.mu_init": 1e-2}
 _WARM_OPTIONS: dict[str, Any] = {
     "ipopt.warm_start_init_point": "yes",
     "ipopt.warm_start_bound_push": 1e-9,
@@ -119,6 +124,7 @@ class Prepared:
     problem: BuiltProblem
     cold: ca.Function
     warm: ca.Function
+    retry: ca.Function  # cold, with a smaller initial barrier parameter: the second rung of the retry ladder
     listener: _Listener
     compiled: bool
     prepare_s: float
@@ -154,7 +160,8 @@ def _prepare_grid(num_nodes: int) -> Prepared:
     )
     cold = ca.nlpsol(f"sts_cold_{num_nodes}", "ipopt", source, opts)
     warm = ca.nlpsol(f"sts_warm_{num_nodes}", "ipopt", source, dict(opts, **_WARM_OPTIONS))
-    prepared = Prepared(built, cold, warm, listener, library is not None, time.perf_counter() - t0)
+    retry = ca.nlpsol(f"sts_retry_{num_nodes}", "ipopt", source, dict(opts, **_RETRY_OPTIONS))
+    prepared = Prepared(built, cold, warm, retry, listener, library is not None, time.perf_counter() - t0)
     _PREPARED[key] = prepared
     return prepared
 
@@ -370,28 +377,33 @@ def _multistart(
                     "lbg": lbg,
                     "ubg": ubg,
                 }
-                solver = prepared.cold if lam_x is None else prepared.warm
-                if lam_x is not None:
+                if lam_x is None:
+                    rungs = [(getattr(prepared, kind), budget) for kind, budget in COLD_LADDER]
+                else:
+                    rungs = [(prepared.warm, REFINE_MAX_ITER if seeds and len(seeds) > 1 else None)]
                     args.update(lam_x0=lam_x, lam_g0=lam_g)
-                t0 = time.perf_counter()
-                prepared.listener.calls = 0
-                prepared.listener.budget = REFINE_MAX_ITER if seeds and len(seeds) > 1 else None
-                out = solver(**args)
-                stats = solver.stats()
+                for solver, budget in rungs:
+                    t0 = time.perf_counter()
+                    prepared.listener.calls = 0
+                    prepared.listener.budget = budget
+                    out = solver(**args)
+                    stats = solver.stats()
+                    stages.append(
+                        StageRun(
+                            name,
+                            eps,
+                            stats["return_status"],
+                            bool(stats["success"]),
+                            int(stats["iter_count"]),
+                            float(out["f"]) * COST_SCALE,
+                            time.perf_counter() - t0,
+                        )
+                    )
+                    if stats["success"] or time.perf_counter() > deadline:
+                        break
                 stage_index += 1
                 w = np.asarray(out["x"]).ravel()
                 lam_x, lam_g = out["lam_x"], out["lam_g"]
-                stages.append(
-                    StageRun(
-                        name,
-                        eps,
-                        stats["return_status"],
-                        bool(stats["success"]),
-                        int(stats["iter_count"]),
-                        float(out["f"]) * COST_SCALE,
-                        time.perf_counter() - t0,
-                    )
-                )
                 if stats["return_status"] == "Maximum_WallTime_Exceeded" or (
                     stats["return_status"] == "User_Requested_Stop" and time.perf_counter() > deadline
                 ):

@@ -1,7 +1,7 @@
 """Versions that enter every cache key: change MODEL_VERSION whenever the numbers a scenario gives may
 change."""
 
-MODEL_VERSION = "1.0.0"
+MODEL_VERSION = "1.1.0"
 
 # Solver settings that change results; they are hashed with the scenario.
 SOLVER_SETTINGS: dict[str, object] = {

@@ -98,17 +98,11 @@ def test_grid_convergence(solved):
     sols = {n: solved(num_nodes=n).to_dict() for n in (50, 100, 200)}
     j = {n: s["solver"]["objective"] for n, s in sols.items()}
     assert abs(j[200] - j[100]) / j[200] < 0.01
-    # knee and hip carry the rise; the ankle's small dorsiflexor peak sits at seat-off and moves with it (~2 %)
-    for joint in ("knee", "hip"):
+    for joint in ("ankle", "knee", "hip"):
         pk = {n: s["peaks"]["joints"][joint]["peak_abs_torque_Nm"] for n, s in sols.items()}
         assert abs(pk[200] - pk[100]) / pk[200] < 0.01, (joint, pk)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured: J 23908, 23770, 23626, 23230 at 50, 100, 200, 400 nodes: changes 0.58 %, 0.61 %, 1.7 %; "
-    "the stiff seat (about 130 rad/s) is not resolved at these steps; open in issue 2",
-)
 def test_grid_convergence_is_monotone(solved):
     j = {n: solved(num_nodes=n).to_dict()["solver"]["objective"] for n in (50, 100, 200)}
     assert abs(j[100] - j[50]) > abs(j[200] - j[100])
