@@ -9,7 +9,7 @@ from fastapi import FastAPI
 from redis import Redis
 
 from app.api.router import api_router
-from app.api.routes import pages
+from app.api.routes import pages, study_pages
 from app.config import get_settings
 from app.errors import install_error_handlers
 from app.openapi import install_openapi
@@ -43,3 +43,4 @@ app.add_middleware(SecurityHeadersMiddleware)
 install_openapi(app)
 app.include_router(api_router)
 app.include_router(pages.router)
+app.include_router(study_pages.router)

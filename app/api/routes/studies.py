@@ -1,0 +1,213 @@
+"""/studies: sweep a base scenario over one or two fields (each point an ordinary cached solve), follow the study,
+read its summary curves and its actuator requirements (the envelope over its points)."""
+
+from __future__ import annotations
+
+import csv
+import io
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Body, Path, Request
+from fastapi.responses import JSONResponse
+from starlette.responses import Response
+
+from app import actuators, studies
+from app.api.responses import (
+    INVALID,
+    NOT_FINISHED,
+    RATE_LIMITED,
+    RETRY_AFTER,
+    TOO_LARGE,
+    UNAVAILABLE,
+    problem,
+)
+from app.deps import RedisDep, SettingsDep
+from app.errors import Problem
+from app.security import check_rate_limit, client_id
+from app.study_figures import study_figures, torque_velocity_figure
+from app.study_schemas import StudyActuatorsPublic, StudyCreate, StudyPublic
+
+router = APIRouter(prefix="/studies", tags=["studies"])
+
+StudyIdPath = Annotated[
+    str, Path(description="the study id (sha256 of its canonical definition, 64 hex digits)")
+]
+STUDY_NOT_FOUND = problem(
+    "No study with this id",
+    example={
+        "type": "https://sts-optimizer.example/problems/not-found",
+        "title": "Unknown study",
+        "status": 404,
+        "detail": "no study with id 0000",
+    },
+)
+_EXAMPLES: dict[str, Any] = {
+    "seat_height": {
+        "summary": "five seat heights (the paper's GRF trend)",
+        "value": {
+            "base": {"num_nodes": 50},
+            "sweep": [{"field": "seat_height_pct", "values": [70, 85, 100, 115, 130]}],
+            "label": "seat height",
+        },
+    },
+    "two_fields": {
+        "summary": "duration x knee effort weight, as a range and a list",
+        "value": {
+            "base": {"num_nodes": 50},
+            "sweep": [
+                {"field": "duration_s", "start": 1.0, "stop": 2.2, "num": 4},
+                {"field": "knee_effort_weight", "values": [1, 5]},
+            ],
+        },
+    },
+    "out_of_range": {
+        "summary": "rejected: 422, a swept value outside the field's range",
+        "value": {"sweep": [{"field": "seat_height_pct", "values": [60, 100]}]},
+    },
+}
+
+
+def _unknown(study_id: str) -> Problem:
+    return Problem(404, "Unknown study", f"no study with id {study_id}", slug="not-found")
+
+
+def _public(conn: Any, study_id: str) -> dict[str, Any]:
+    body = studies.state(conn, study_id)
+    if body is None:
+        raise _unknown(study_id)
+    if body["summary"] is not None and body["summary"]["points"]:
+        body["figures"] = study_figures(body["summary"], body.get("label"))
+    return StudyPublic.model_validate(body).model_dump(mode="json")
+
+
+@router.post(
+    "",
+    response_model=StudyPublic,
+    status_code=200,
+    summary="Start a study (a sweep over one or two fields)",
+    description="Every generated scenario is validated (422 names the field, value and range); at most "
+    f"{studies.STUDY_MAX_POINTS} solves. Each point is submitted as an ordinary, cached solve. `200` when every "
+    "point is already finished, else `202` with `Location`. The same study gets the same id; posting it again "
+    "resubmits failed points.",
+    responses={
+        202: {
+            "description": "Accepted: points queued or running",
+            "model": StudyPublic,
+            "headers": RETRY_AFTER,
+        },
+        413: TOO_LARGE,
+        422: INVALID,
+        429: RATE_LIMITED,
+        503: UNAVAILABLE,
+    },
+)
+def create_study(
+    body: Annotated[StudyCreate, Body(openapi_examples=_EXAMPLES)],
+    request: Request,
+    conn: RedisDep,
+    settings: SettingsDep,
+) -> Response:
+    client = client_id(request)
+    record = studies.create(conn, body, settings, on_miss=lambda: check_rate_limit(conn, client, settings))
+    public = _public(conn, record["id"])
+    location = studies.links(record["id"])["self"]
+    if public["status"] == "finished":
+        return JSONResponse(public, 200, headers={"Location": location})
+    return JSONResponse(
+        public, 202, headers={"Location": location, "Retry-After": str(settings.retry_after_s)}
+    )
+
+
+@router.get(
+    "/{study_id}",
+    response_model=StudyPublic,
+    summary="A study's status, progress and summary curves",
+    responses={404: STUDY_NOT_FOUND, 503: UNAVAILABLE},
+)
+def read_study(study_id: StudyIdPath, conn: RedisDep, settings: SettingsDep) -> Response:
+    public = _public(conn, study_id)
+    headers = (
+        None if public["status"] in ("finished", "failed") else {"Retry-After": str(settings.retry_after_s)}
+    )
+    return JSONResponse(public, 200, headers=headers)
+
+
+def _tables(conn: Any, study_id: str, points: bool) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    record = studies.load(conn, study_id)
+    if record is None:
+        raise _unknown(study_id)
+    pairs = studies.finished_results(conn, record)
+    if not pairs:
+        raise Problem(
+            409, "Study not finished", f"study {study_id} has no finished point yet", slug="not-finished"
+        )
+    tables = []
+    for pt, result in pairs:
+        tab = actuators.actuator_table(result, points=points)
+        tab["index"], tab["values"] = pt["index"], pt["values"]
+        tables.append(tab)
+    return record, tables
+
+
+def study_actuators(conn: Any, study_id: str) -> dict[str, Any]:
+    _, tables = _tables(conn, study_id, points=False)
+    keys = [{"solve_id": t["solve_id"], "values": t["values"]} for t in tables]
+    return {
+        "study_id": study_id,
+        "conventions": actuators.CONVENTION,
+        "points_included": len(tables),
+        "joints": actuators.envelope(tables, keys),
+        "points": tables,
+    }
+
+
+@router.get(
+    "/{study_id}/actuators",
+    response_model=StudyActuatorsPublic,
+    summary="Actuator requirements over a study (the worst case over its finished points)",
+    responses={404: STUDY_NOT_FOUND, 409: NOT_FINISHED, 503: UNAVAILABLE},
+)
+def read_study_actuators(study_id: StudyIdPath, conn: RedisDep) -> StudyActuatorsPublic:
+    return StudyActuatorsPublic.model_validate(study_actuators(conn, study_id))
+
+
+@router.get(
+    "/{study_id}/actuators.csv",
+    summary="Actuator requirements over a study as CSV",
+    description="One row per point and joint (swept values first), then one `envelope` row per joint.",
+    response_class=Response,
+    responses={
+        200: {"content": {"text/csv": {"schema": {"type": "string"}}}, "description": "CSV"},
+        404: STUDY_NOT_FOUND,
+        409: NOT_FINISHED,
+        503: UNAVAILABLE,
+    },
+)
+def study_actuators_csv(study_id: StudyIdPath, conn: RedisDep) -> Response:
+    body = study_actuators(conn, study_id)
+    fields = list(body["points"][0]["values"])
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["point", "solve_id", *fields, "joint", *actuators.METRICS])
+    for tab in body["points"]:
+        for row in actuators.table_csv_rows(tab):
+            w.writerow([tab["index"], tab["solve_id"], *(tab["values"][f] for f in fields), *row])
+    for j, env in body["joints"].items():
+        w.writerow(["envelope", "", *([""] * len(fields)), j, *(env[m]["value"] for m in actuators.METRICS)])
+    return Response(
+        buf.getvalue(),
+        media_type="text/csv; charset=utf-8",
+        headers={"Content-Disposition": f'attachment; filename="sts-study-{study_id[:12]}-actuators.csv"'},
+    )
+
+
+@router.get(
+    "/{study_id}/actuators/figure",
+    summary="Torque-velocity points of every finished point, per joint (Plotly JSON)",
+    responses={404: STUDY_NOT_FOUND, 409: NOT_FINISHED, 503: UNAVAILABLE},
+)
+def study_actuators_figure(study_id: StudyIdPath, conn: RedisDep) -> dict[str, Any]:
+    record, tables = _tables(conn, study_id, points=True)
+    names = [", ".join(f"{f}={v:g}" for f, v in t["values"].items()) for t in tables]
+    title = f"{record.get('label') or 'Study'}: torque-velocity points"
+    return torque_velocity_figure(tables, names, title)

@@ -1,0 +1,189 @@
+"""Pure parts: actuator numerics against a hand-computed case, the OpenSim writers, the study plan and its 422s."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from app import actuators, opensim, studies
+from app.errors import Problem
+from app.study_schemas import STUDY_MAX_POINTS, StudyCreate, SweepField
+from solver.scenario import RANGES
+from tests.studies.opensim_reader import read_storage
+
+
+def _result() -> dict:
+    """Three nodes, 1 s apart; one joint 'knee' and an ankle, numbers chosen to be checked by hand."""
+    return {
+        "scenario_id": "ab" * 32,
+        "label": "hand",
+        "body": {"total_mass_kg": 50.0},
+        "time_s": [0.0, 1.0, 2.0],
+        "time_pct": [0.0, 50.0, 100.0],
+        "joints": ["ankle", "knee"],
+        "angle_names": {"ankle": "ankle_dorsiflexion", "knee": "knee_flexion"},
+        "angle_deg": {"ankle": [10.0, 15.0, 5.0], "knee": [90.0, 45.0, 0.0]},
+        # degrees per second: 180/pi deg/s = 1 rad/s
+        "angular_velocity_deg_s": {
+            "ankle": [0.0, 180 / math.pi, -180 / math.pi],
+            "knee": [0.0, -2 * 180 / math.pi, 0.0],
+        },
+        "torque_Nm": {"ankle": [1.0, -1.0, 1.0], "knee": [30.0, 40.0, -10.0]},
+        "torque_Nm_per_kg": {"ankle": [0.02, -0.02, 0.02], "knee": [0.6, 0.8, -0.2]},
+        "grf_N": {"x": [1.0, 2.0, 3.0], "y": [600.0, 700.0, 650.0]},
+        "seat_force_N": {"x": [0.0, 0.0, 0.0], "y": [300.0, 0.0, 0.0]},
+        "cop_x_m": [None, 0.05, 0.06],
+        "joint_positions_m": {
+            "x": [[0, 0.4, 0.5, 0, 0, 0, 0]] * 3,
+            "y": [[0, 0.5, 0.45, 0, 0, 0, 0]] * 3,
+            "points": ["ankle", "knee", "hip", "lumbar", "thoracic", "neck", "head_top"],
+        },
+    }
+
+
+def test_actuator_numbers_match_a_hand_computation():
+    tab = actuators.actuator_table(_result())
+    knee, ankle = tab["joints"]["knee"], tab["joints"]["ankle"]
+    assert tab["body_mass_kg"] == 50.0
+    assert knee["peak_abs_torque_Nm"] == 40.0 and knee["peak_abs_torque_Nm_per_kg"] == pytest.approx(0.8)
+    assert knee["max_extensor_torque_Nm"] == 40.0 and knee["max_flexor_torque_Nm"] == 10.0
+    # RMS, trapezoidal: integral of tau^2 = 0.5*(900+1600) + 0.5*(1600+100) = 2100 over 2 s -> sqrt(1050)
+    assert knee["rms_torque_Nm"] == pytest.approx(math.sqrt(1050))
+    # power = -tau * omega(rad/s): knee [0, -40*-2, 0] = [0, 80, 0]: extending under an extensor torque, motoring
+    assert knee["peak_positive_power_W"] == pytest.approx(80.0)
+    assert knee["peak_negative_power_W"] == 0.0
+    assert knee["positive_work_J"] == pytest.approx(80.0)  # two triangles of 0.5*1*80
+    assert knee["peak_abs_angular_velocity_rad_s"] == pytest.approx(2.0)
+    assert knee["peak_abs_angular_velocity_deg_s"] == pytest.approx(360 / math.pi)
+    assert knee["range_of_motion_deg"] == 90.0
+    # ankle: power = -[1*0, -1*1, 1*-1] = [0, 1, 1]; RMS of +-1 is 1
+    assert ankle["rms_torque_Nm"] == pytest.approx(1.0)
+    assert ankle["peak_positive_power_W"] == pytest.approx(1.0) and ankle["peak_negative_power_W"] == 0.0
+    assert ankle["range_of_motion_deg"] == 10.0
+    tv = knee["torque_velocity"]
+    assert tv["extension_velocity_rad_s"] == pytest.approx([0.0, 2.0, 0.0])
+    assert tv["power_W"] == pytest.approx(
+        [t * v for t, v in zip(tv["torque_Nm"], tv["extension_velocity_rad_s"], strict=True)]
+    )
+
+
+def test_envelope_takes_the_worst_case_and_says_where():
+    a = actuators.actuator_table(_result(), points=False)
+    r2 = _result()
+    r2["torque_Nm"]["knee"] = [0.0, -50.0, 0.0]
+    b = actuators.actuator_table(r2, points=False)
+    env = actuators.envelope([a, b], ["a", "b"])
+    assert env["knee"]["peak_abs_torque_Nm"] == {"value": 50.0, "at": "b"}
+    assert env["knee"]["peak_negative_power_W"]["value"] == pytest.approx(-100.0)
+    assert env["knee"]["peak_negative_power_W"]["at"] == "b"
+    assert env["knee"]["peak_positive_power_W"] == {"value": pytest.approx(80.0), "at": "a"}
+
+
+def test_storage_files_follow_opensims_format():
+    res = _result()
+    sto = read_storage(opensim.states_sto(res, name="states"))
+    assert sto.name == "states" and sto.header["inDegrees"] == "yes"
+    assert sto.labels == [
+        "time",
+        "ankle_dorsiflexion",
+        "knee_flexion",
+        "ankle_dorsiflexion_u",
+        "knee_flexion_u",
+    ]
+    assert sto.column("knee_flexion") == [90.0, 45.0, 0.0]
+    ctl = read_storage(opensim.controls_sto(res))
+    assert ctl.header["inDegrees"] == "no" and ctl.column("knee_torque") == [30.0, 40.0, -10.0]
+    mot = read_storage(opensim.forces_mot(res))
+    for prefix in ("ground_", "seat_"):
+        for suffix in (
+            "force_vx",
+            "force_vy",
+            "force_vz",
+            "force_px",
+            "force_py",
+            "force_pz",
+            "torque_x",
+            "torque_y",
+            "torque_z",
+        ):
+            assert prefix + suffix in mot.labels
+    assert mot.column("ground_force_vy") == [600.0, 700.0, 650.0]
+    assert mot.column("ground_force_px") == [0.05, 0.05, 0.06]  # the missing centre of pressure filled
+    assert mot.column("seat_force_px") == [0.5] * 3 and mot.column("seat_force_py") == [0.45] * 3
+    with pytest.raises(ValueError):
+        opensim.storage("x", [("t", [1.0])], in_degrees=False)
+
+
+def test_sweep_fields_are_the_scenario_fields():
+    assert set(SweepField.__args__) == set(RANGES)
+
+
+def _plan(body: dict) -> studies.Plan:
+    return studies.plan(StudyCreate.model_validate(body))
+
+
+def test_the_study_id_is_canonical():
+    a = _plan(
+        {"base": {"num_nodes": 30}, "sweep": [{"field": "seat_height_pct", "values": [130, 70, 100, 70.0]}]}
+    )
+    b = _plan(
+        {
+            "base": {"num_nodes": 30, "seat_height_pct": 90, "label": "x"},
+            "sweep": [{"field": "seat_height_pct", "start": 70, "stop": 130, "num": 3}],
+            "label": "other",
+        }
+    )
+    assert a.id == b.id and len(a.points) == 3
+    assert [p["values"]["seat_height_pct"] for p in a.points] == [70.0, 100.0, 130.0]
+    assert [s.num_nodes for s in a.scenarios] == [30, 30, 30]
+    c = _plan({"base": {"num_nodes": 40}, "sweep": [{"field": "seat_height_pct", "values": [70, 100, 130]}]})
+    assert c.id != a.id
+    two = _plan(
+        {"sweep": [{"field": "duration_s", "values": [1, 2]}, {"field": "num_nodes", "values": [20, 40]}]}
+    )
+    assert len(two.points) == 4 and {s.num_nodes for s in two.scenarios} == {20, 40}
+
+
+@pytest.mark.parametrize(
+    ("body", "field", "text"),
+    [
+        ({"sweep": [{"field": "seat_height_pct", "values": [70, 150]}]}, "sweep.0.values.1", "65 to 140"),
+        ({"sweep": [{"field": "duration_s", "start": 0.5, "stop": 2, "num": 3}]}, "sweep.0", "0.8 to 4 s"),
+        ({"sweep": [{"field": "num_nodes", "values": [20.5]}]}, "sweep.0.values.0", "whole number"),
+        ({"sweep": [{"field": "seat_height_pct", "values": [True]}]}, "sweep.0.values.0", "must be a number"),
+        ({"sweep": [{"field": "seat_height_pct", "values": [float("nan")]}]}, "sweep.0.values.0", "finite"),
+        (
+            {
+                "sweep": [
+                    {"field": "duration_s", "start": 1, "stop": 2, "num": 8},
+                    {"field": "seat_height_pct", "start": 70, "stop": 130, "num": 7},
+                ]
+            },
+            "sweep",
+            "at most 50",
+        ),
+    ],
+)
+def test_every_generated_scenario_is_validated(body, field, text):
+    with pytest.raises(Problem) as exc:
+        _plan(body)
+    assert exc.value.status == 422
+    errs = exc.value.extra["errors"]
+    assert errs[0]["field"] == field and text in errs[0]["message"], errs
+
+
+def test_the_cap():
+    ok = _plan({"sweep": [{"field": "duration_s", "start": 1, "stop": 2, "num": STUDY_MAX_POINTS}]})
+    assert len(ok.points) == STUDY_MAX_POINTS
+
+
+def test_nearest_finished_neighbour_in_scaled_swept_distance():
+    pts = [
+        {"index": i, "values": {"seat_height_pct": v, "duration_s": d}, "solve_id": f"s{i}"}
+        for i, (v, d) in enumerate([(70, 1.0), (85, 1.0), (130, 1.0), (70, 4.0)])
+    ]
+    assert studies.nearest_finished(pts, 0, set()) is None
+    assert studies.nearest_finished(pts, 0, {"s1", "s2", "s3"}) == "s1"
+    assert studies.nearest_finished(pts, 0, {"s2", "s3"}) == "s2"  # 60/75 = 0.8 < 3/3.2
+    assert studies.nearest_finished(pts, 0, {"s0"}) is None
