@@ -67,6 +67,7 @@ def _scalar(summary: dict[str, Any], key: str, title: str, unit: str) -> go.Figu
             )
         )
     _layout(fig, title, axis_title(x_field), unit)
+    fig.update_layout(showlegend=len(_groups(summary)) > 1)
     return fig
 
 
@@ -92,6 +93,10 @@ def _per_joint(summary: dict[str, Any], key: str, title: str, unit: str) -> go.F
                 col=k % 3 + 1,
             )
     _layout(fig, title, axis_title(x_field), unit, height=620)
+    fig.update_xaxes(
+        title_text=None, row=1
+    )  # the lower row's titles do; the upper would hide the panel titles
+    fig.update_layout(showlegend=len(groups) > 1)
     return fig
 
 

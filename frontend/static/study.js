@@ -50,7 +50,7 @@ async function renderFigures(figs) {
   for (const [key, title] of FIGURES) {
     const fig = figs[key];
     if (!fig) continue;
-    const div = el("div", { class: "plot" });
+    const div = el("div", { class: "plot", "data-figure": key });
     box.append(el("section", { class: "card", "aria-label": title }, el("h2", { text: title }), div));
     await window.Plotly.newPlot(div, fig.data, fig.layout, PLOT_CONFIG);
   }
@@ -95,6 +95,7 @@ async function follow(id) {
   if (renderStudy(r.body)) {
     if (r.body.figures) await renderFigures(r.body.figures);
     $("run").disabled = false;
+    document.body.dataset.ready = "study";
   } else {
     timer = setTimeout(() => follow(id), 1000);
   }
@@ -126,6 +127,7 @@ async function submit(event) {
     return;
   }
   $("figures").replaceChildren();
+  delete document.body.dataset.ready;
   await follow(r.body.id);
 }
 
@@ -139,6 +141,7 @@ async function main() {
   $("sweep-stop").value = "130";
   $("sweep-field").addEventListener("change", fillRange);
   $("study-form").addEventListener("submit", submit);
+  document.body.dataset.form = "ready";
   const id = new URLSearchParams(window.location.search).get("id");
   if (id) await follow(id);
 }

@@ -1,0 +1,42 @@
+"""The study page in real headless Chromium: a sweep over the seat height, its progress, its curves."""
+
+from __future__ import annotations
+
+from .conftest import NODES
+
+HTML_LABEL = '<img src=x onerror="window.__xss=1"><b>seat</b>'
+
+
+def test_a_seat_height_study_from_the_page(page, app_server, screenshots):
+    page.goto("/")
+    assert page.locator("header nav a[href='/study']").count() == 1
+    page.goto("/study")
+    page.wait_for_selector("body[data-form='ready']")
+    assert page.input_value("#sweep-field") == "seat_height_pct"
+    page.fill("#sweep-start", "70")
+    page.fill("#sweep-stop", "130")
+    page.fill("#sweep-num", "3")
+    page.fill("#base-nodes", str(NODES))
+    page.fill("#study-label", HTML_LABEL)
+    page.click("#run")
+    page.wait_for_selector("body[data-ready='study']", timeout=150_000)
+    assert HTML_LABEL in page.inner_text("#progress-text")
+    assert "3 of 3 points finished" in page.inner_text("#progress-text")
+    assert page.locator("#points li").count() == 3
+    traces = page.eval_on_selector("[data-figure='peak_grf']", "gd => gd.data.map(t => t.x.length)")
+    assert traces == [3]
+    assert page.locator("[data-figure='peak_torque_Nm'] .scatterlayer .trace").count() == 6
+    assert page.locator("main img, main b").count() == 0 and page.evaluate("window.__xss") is None
+    assert not page.locator("#actuators-csv").is_hidden()
+    assert "study=" not in page.url and "id=" in page.url
+    page.screenshot(path=str(screenshots / "study.png"), full_page=True)
+    assert not page.errors, page.errors
+
+
+def test_a_bad_range_shows_the_api_message(page, app_server):
+    page.goto("/study")
+    page.wait_for_selector("body[data-form='ready']")
+    page.fill("#sweep-start", "50")
+    page.click("#run")
+    page.wait_for_selector("#errors .error")
+    assert "65 to 140" in page.inner_text("#errors")
