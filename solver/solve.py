@@ -36,7 +36,7 @@ REFINE_MAX_ITER = 100
 # A cold start from a guess sometimes wanders for hundreds of iterations where a neighbouring path takes fifty
 # (IPOPT's path is chaotic in this nonconvex problem): cap it, then retry with a smaller initial barrier
 # parameter, then without a cap. (solver, iteration budget) per rung; budgets in iterations keep it deterministic.
-COLD_LADDER: tuple[tuple[str, int | None], ...] = (("cold", 150), ("retry", 300), ("cold", None))
+COLD_LADDER: tuple[tuple[str, int | None], ...] = (("cold", 80), ("retry", 200), ("cold", None))
 # The grid on which the refined coarse basins are compared.
 COMPARE_NODES = 100
 MAX_ITER = 800
