@@ -20,6 +20,8 @@ SweepField = Literal[
     "body_mass_kg",
     "body_height_m",
     "num_nodes",
+    "assist_knee_pct",
+    "assist_hip_pct",
 ]
 StudyStatus = Literal["queued", "running", "finished", "failed"]
 PointStatus = Literal["queued", "started", "finished", "failed", "missing"]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 from solver.scenario import Scenario
 from solver.solution import Solution
 from solver.solve import DEFAULT_TIME_LIMIT_S, ProgressFn, prepare, solve_raw
@@ -15,7 +17,15 @@ def solve(
     time_limit_s: float = DEFAULT_TIME_LIMIT_S,
     starts: list[str] | None = None,
 ) -> Solution:
-    """Solve one scenario with the full robustness strategy; raises solver.exceptions.SolveFailed."""
-    return Solution(
+    """Solve one scenario with the full robustness strategy; raises solver.exceptions.SolveFailed.
+
+    An assisted scenario is solved twice: with the device, and without it for the comparison in the result."""
+    t0 = time.perf_counter()
+    solution = Solution(
         scenario, solve_raw(scenario, progress=progress, time_limit_s=time_limit_s, starts=starts)
     )
+    if scenario.assisted:
+        plain = scenario.with_changes(assist_knee_pct=0.0, assist_hip_pct=0.0)
+        remaining = max(time_limit_s - (time.perf_counter() - t0), 1e-3)
+        solution.baseline = Solution(plain, solve_raw(plain, time_limit_s=remaining, starts=starts))
+    return solution

@@ -34,6 +34,7 @@ DEG = np.pi / 180.0
 TORQUE_LOWER_NM = np.array([-300.0, -200.0, -400.0, -300.0, -300.0, -60.0])
 TORQUE_UPPER_NM = np.array([100.0, 400.0, 200.0, 300.0, 300.0, 60.0])
 KNEE = JOINTS.index("knee")
+HIP = JOINTS.index("hip")
 
 # Anatomical angle bounds, deg: dorsiflexion, knee, hip, lumbar, thoracic, neck flexion (our reading of
 # normal ranges of motion, e.g. AAOS; the trunk ranges split the lumbar and thoracic shares).
@@ -67,6 +68,8 @@ class Conditions:
         s = self.scenario
         alpha = np.ones(N_LINKS)
         alpha[KNEE] = s.knee_effort_weight
+        # The cost counts the person's effort: a device supplying share a of a joint's torque leaves (1-a) u.
+        alpha = alpha * (1.0 - assist_shares(s)) ** 2
         return LAYOUT.pack(
             **body_params(self.body),
             h=s.duration_s / s.num_nodes,
@@ -163,12 +166,22 @@ def _params_without_seat(scenario: Scenario, body: Body, eps: float) -> np.ndarr
     return c.params(eps)
 
 
+def assist_shares(scenario: Scenario) -> np.ndarray:
+    """Share of each joint's torque an assistive device supplies (0 = none)."""
+    shares = np.zeros(N_LINKS)
+    shares[KNEE] = scenario.assist_knee_pct / 100.0
+    shares[HIP] = scenario.assist_hip_pct / 100.0
+    return shares
+
+
 def torque_bounds(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds on the joint torque u (person plus device): the person's bounds / (1 - the device's share)."""
     lower, upper = TORQUE_LOWER_NM.copy(), TORQUE_UPPER_NM.copy()
     share = scenario.knee_strength_pct / 100.0
     lower[KNEE] *= share
     upper[KNEE] *= share
-    return lower, upper
+    person = 1.0 - assist_shares(scenario)
+    return lower / person, upper / person
 
 
 def _bounds(

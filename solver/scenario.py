@@ -13,6 +13,8 @@ Importing this module must stay cheap (no CasADi): the web process imports it to
 | body_mass_kg         | kg               | null (paper body)| 30 to 200     |
 | body_height_m        | m                | null (paper body)| 1.2 to 2.2    |
 | num_nodes            | 1                | 100              | 20 to 400     |
+| assist_knee_pct      | %                | 0                | 0 to 80       |
+| assist_hip_pct       | %                | 0                | 0 to 80       |
 | label                | text             | null             | <= 80 chars   |
 
 `body_mass_kg` and `body_height_m` both null select the paper's Table 1 body; setting either selects the
@@ -44,6 +46,8 @@ RANGES: dict[str, tuple[float, float, str, float | int | None]] = {
     "body_mass_kg": (30.0, 200.0, "kg", None),
     "body_height_m": (1.2, 2.2, "m", None),
     "num_nodes": (20, 400, "", 100),
+    "assist_knee_pct": (0.0, 80.0, "%", 0.0),
+    "assist_hip_pct": (0.0, 80.0, "%", 0.0),
 }
 LABEL_MAX_CHARS = 80
 
@@ -168,6 +172,24 @@ class Scenario(BaseModel):
         _number("num_nodes", integer=True),
         Field(100, description="Time nodes of the discretization.", **_example("num_nodes")),
     ]
+    assist_knee_pct: Annotated[
+        float,
+        _number("assist_knee_pct"),
+        Field(
+            0.0,
+            description="An assistive device supplies this share of the knee torque, %; the person the rest.",
+            **_example("assist_knee_pct"),
+        ),
+    ]
+    assist_hip_pct: Annotated[
+        float,
+        _number("assist_hip_pct"),
+        Field(
+            0.0,
+            description="An assistive device supplies this share of the hip torque, %; the person the rest.",
+            **_example("assist_hip_pct"),
+        ),
+    ]
     label: Annotated[
         str | None,
         BeforeValidator(_label),
@@ -185,6 +207,10 @@ class Scenario(BaseModel):
             object.__setattr__(self, "body_mass_kg", self.body_mass_kg or PAPER_SUBJECT_MASS_KG)
             object.__setattr__(self, "body_height_m", self.body_height_m or PAPER_SUBJECT_HEIGHT_M)
         return self
+
+    @property
+    def assisted(self) -> bool:
+        return self.assist_knee_pct > 0 or self.assist_hip_pct > 0
 
     @property
     def body_model(self) -> str:

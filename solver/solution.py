@@ -27,7 +27,7 @@ import casadi as ca
 import numpy as np
 
 from solver.body import GRAVITY_M_S2, JOINTS, LINKS
-from solver.conditions import absolute
+from solver.conditions import absolute, assist_shares
 from solver.dynamics import continuous_functions
 from solver.scenario import Scenario
 from solver.solve import RawSolution, ipopt_version
@@ -68,6 +68,8 @@ class Solution:
 
     scenario: Scenario
     raw: RawSolution
+    # The same scenario without the device, solved for comparison when the scenario is assisted.
+    baseline: Solution | None = None
 
     def __post_init__(self) -> None:
         c = self.raw.conditions
@@ -190,6 +192,52 @@ class Solution:
             "trunk_flexion_max_deg": float(trunk.max()),
         }
 
+    def person_torque(self) -> np.ndarray:
+        """Extensor-positive torques the person supplies (the device supplies the rest)."""
+        return self.torque * (1.0 - assist_shares(self.scenario))
+
+    def person_effort(self) -> float:
+        """Integral over time of the sum of the person's squared joint torques, N^2 m^2 s (trapezoidal)."""
+        sq = np.sum(self.person_torque() ** 2, axis=1)
+        return float(self.h * (sq.sum() - 0.5 * (sq[0] + sq[-1])))
+
+    def assistance(self) -> dict[str, Any] | None:
+        """What an assistive device takes over: its torques, the person's, and the reductions against the same
+        scenario without the device (person's peak torque per joint and effort)."""
+        if not self.scenario.assisted:
+            return None
+        shares = assist_shares(self.scenario)
+        person = self.person_torque()
+        device = self.torque - person
+        out: dict[str, Any] = {
+            "share_pct": {j: float(100 * shares[i]) for i, j in enumerate(JOINTS)},
+            "device_torque_Nm": {j: device[:, i].tolist() for i, j in enumerate(JOINTS) if shares[i] > 0},
+            "person_torque_Nm": {j: person[:, i].tolist() for i, j in enumerate(JOINTS)},
+            "person_peak_torque_Nm": {j: float(np.abs(person[:, i]).max()) for i, j in enumerate(JOINTS)},
+            "device_peak_torque_Nm": {
+                j: float(np.abs(device[:, i]).max()) for i, j in enumerate(JOINTS) if shares[i] > 0
+            },
+            "person_effort_N2m2s": self.person_effort(),
+        }
+        if self.baseline is not None:
+            base = self.baseline
+            base_peaks = {j: float(np.abs(base.torque[:, i]).max()) for i, j in enumerate(JOINTS)}
+            out["unassisted"] = {
+                "scenario_id": base.scenario.scenario_id(),
+                "person_peak_torque_Nm": base_peaks,
+                "person_effort_N2m2s": base.person_effort(),
+            }
+            out["reduction_pct"] = {
+                "person_peak_torque": {
+                    j: 100.0 * (1.0 - out["person_peak_torque_Nm"][j] / base_peaks[j])
+                    if base_peaks[j] > 0
+                    else 0.0
+                    for j in JOINTS
+                },
+                "person_effort": 100.0 * (1.0 - out["person_effort_N2m2s"] / base.person_effort()),
+            }
+        return out
+
     def trunk_flexion_deg(self) -> np.ndarray:
         """Absolute trunk flexion: the hip-to-neck line (P_3 to P_6) from the vertical, forward positive."""
         d = self.joints[:, :, 5] - self.joints[:, :, 2]
@@ -239,6 +287,7 @@ class Solution:
             "grf_bw": {"x": (self.grf[:, 0] / self.bw).tolist(), "y": (self.grf[:, 1] / self.bw).tolist()},
             "cop_x_m": [None if np.isnan(c) else float(c) for c in self.cop],
             "body_weight_N": self.bw,
+            "assistance": self.assistance(),
             "phases": self.phases(),
             "peaks": self.peaks(),
             "solver": {
