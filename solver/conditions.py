@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from solver.body import JOINTS, N_LINKS, Body, body_for
-from solver.dynamics import LAYOUT, body_params, continuous_functions
+from solver.dynamics import LAYOUT, SEAT_ALPHA_PER_M, SEAT_BETA_NS_M, body_params, continuous_functions
 from solver.problem import ABS_TO_ANAT, ANAT_TO_ABS, U_SCALE_NM, VariableViews
 from solver.scenario import Scenario
 from solver.version import SOLVER_SETTINGS
@@ -63,11 +63,16 @@ class Conditions:
     penetration_start_m: float
     lbx: np.ndarray
     ubx: np.ndarray
+    # model constants that sensitivity studies vary (defaults: the model's own values)
+    seat_alpha: float = SEAT_ALPHA_PER_M
+    seat_beta: float = SEAT_BETA_NS_M
+    rate_weight: float = WEIGHT_TORQUE_RATE_S2
+    knee_weight: float | None = None  # None: the scenario's knee_effort_weight
 
     def params(self, eps: float, seat_on: float = 1.0) -> np.ndarray:
         s = self.scenario
         alpha = np.ones(N_LINKS)
-        alpha[KNEE] = s.knee_effort_weight
+        alpha[KNEE] = s.knee_effort_weight if self.knee_weight is None else self.knee_weight
         # The cost counts the person's effort: a device supplying share a of a joint's torque leaves (1-a) u.
         alpha = alpha * (1.0 - assist_shares(s)) ** 2
         return LAYOUT.pack(
@@ -78,8 +83,10 @@ class Conditions:
             eps=eps,
             seat_on=seat_on,
             alpha=alpha,
-            w_rate=WEIGHT_TORQUE_RATE_S2,
+            w_rate=self.rate_weight,
             cost_scale=COST_SCALE,
+            seat_alpha=self.seat_alpha,
+            seat_beta=self.seat_beta,
         )
 
 
@@ -135,11 +142,13 @@ def _place_seat(q0: np.ndarray, base: np.ndarray) -> tuple[float, float]:
     return hip_y + pen, pen
 
 
-def conditions_for(scenario: Scenario, eps: float) -> Conditions:
-    body = body_for(scenario)
+def conditions_for(scenario: Scenario, eps: float, body: Body | None = None, **model: float) -> Conditions:
+    """Start, end, seat placement and bounds; `body` and `model` (seat_alpha, seat_beta, rate_weight,
+    knee_weight) override the scenario's own values, for sensitivity studies."""
+    body = body or body_for(scenario)
     q_start = start_pose(scenario, body)
     q_end = np.zeros(N_LINKS)
-    base = _params_without_seat(scenario, body, eps)
+    base = _params_without_seat(scenario, body, eps, model)
     base[LAYOUT.slices["x_anchor"]] = _hip(q_start, base)[0]
     y_seat, pen0 = _place_seat(q_start, base)
     base[LAYOUT.slices["y_seat"]] = y_seat
@@ -158,11 +167,15 @@ def conditions_for(scenario: Scenario, eps: float) -> Conditions:
         pen0,
         lbx,
         ubx,
+        **model,  # type: ignore[arg-type]
     )
 
 
-def _params_without_seat(scenario: Scenario, body: Body, eps: float) -> np.ndarray:
-    c = Conditions(scenario, body, *(np.zeros(N_LINKS),) * 4, 0.0, 0.0, 0.0, np.zeros(0), np.zeros(0))
+def _params_without_seat(scenario: Scenario, body: Body, eps: float, model: dict[str, float]) -> np.ndarray:
+    zeros = np.zeros(N_LINKS)
+    c = Conditions(
+        scenario, body, zeros, zeros, zeros, zeros, 0.0, 0.0, 0.0, np.zeros(0), np.zeros(0), **model
+    )  # type: ignore[arg-type]
     return c.params(eps)
 
 

@@ -30,7 +30,8 @@ import numpy as np
 
 from solver.body import GRAVITY_M_S2, N_LINKS, Body
 
-# Seat constants (model.md, "The seat"; measured to support the seated body with about 4 mm penetration).
+# Seat constants (model.md, "The seat"; measured to support the seated body with about 4 mm penetration);
+# they enter the NLP as parameters (seat_alpha, seat_beta) so that sensitivities can vary them.
 SEAT_ALPHA_PER_M = 750.0
 SEAT_BETA_NS_M = 4000.0
 # The exponent is capped (penetration reaches centimetres during iterations) and continued linearly beyond it.
@@ -65,6 +66,8 @@ class ParamLayout:
         ("seat_on", 1),
         ("alpha", N_LINKS),
         ("w_rate", 1),
+        ("seat_alpha", 1),
+        ("seat_beta", 1),
         ("cost_scale", 1),
     )
 
@@ -172,12 +175,12 @@ def seat_force(q: ca.SX, v: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
     pen = par["y_seat"] - hip[1]
     pen_rate = -hip_vel[1]
     # Exponential spring 0.5*10^(alpha*pen): smooth in itself; capped in exponent, continued linearly (C1).
-    e = SEAT_ALPHA_PER_M * np.log(10.0) * pen
+    e = par["seat_alpha"] * np.log(10.0) * pen
     e_cap = float(np.log(2.0 * SEAT_FORCE_CAP_N))
     spring = ca.if_else(e < e_cap, 0.5 * ca.exp(ca.fmin(e, e_cap)), SEAT_FORCE_CAP_N * (1 + e - e_cap))
     contact = _sigmoid(pen / par["eps"])  # the damper and the horizontal force act only in contact
     far = _sigmoid((pen + SEAT_FAR_M) / 0.005)
-    fy = far * _smooth_pos(spring + contact * SEAT_BETA_NS_M * pen_rate, SEAT_FORCE_SMOOTH_N)
+    fy = far * _smooth_pos(spring + contact * par["seat_beta"] * pen_rate, SEAT_FORCE_SMOOTH_N)
     dx = hip[0] - par["x_anchor"]
     fx = (
         -contact

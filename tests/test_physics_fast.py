@@ -6,7 +6,14 @@ import pytest
 
 from solver.body import de_leva_body, paper_body
 from solver.conditions import conditions_for, static_torques
-from solver.dynamics import LAYOUT, body_params, continuous_functions, discrete_lagrangian
+from solver.dynamics import (
+    LAYOUT,
+    SEAT_ALPHA_PER_M,
+    SEAT_BETA_NS_M,
+    body_params,
+    continuous_functions,
+    discrete_lagrangian,
+)
 from solver.inverse_dynamics import joint_torques
 from solver.scenario import Scenario
 
@@ -28,6 +35,8 @@ def _params(body, gravity=9.81, seat_on=0.0, damping=None):
         alpha=np.ones(6),
         w_rate=0.01,
         cost_scale=1.0,
+        seat_alpha=SEAT_ALPHA_PER_M,
+        seat_beta=SEAT_BETA_NS_M,
     )
 
 
