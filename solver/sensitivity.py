@@ -1,0 +1,263 @@
+"""Normalized sensitivities of a solved scenario's outputs to the model's parameters, by two methods.
+
+S_ij = (dy_i / y_i) / (dtheta_j / theta_j): the percent change of output i per percent change of parameter j.
+
+- "differences": central differences over re-solves at theta_j (1 +- DELTA), each warm-started (primal and dual)
+  from the optimum, so that it stays in the optimum's basin.
+- "nlp": the parametric sensitivity of the NLP at the optimum: the KKT system with the active set held,
+  [H J_A^T; J_A 0] [dw; dlam] = -[d(grad L)/dtheta; dg_A/dtheta], where the fixed variables (the start and end
+  poses and torques) move with their bounds and the seat placement moves with the body. No re-solve.
+
+| symbol  | meaning                                                         | unit |
+|---------|-----------------------------------------------------------------|------|
+| theta_j | a model parameter (segment mass, length, inertia, trunk spring  | -    |
+|         | or damper, seat stiffness exponent or damping, cost weight)     |      |
+| y_i     | an output: peak joint torque, peak vertical GRF, seat-off time  | -    |
+| H, J    | Hessian of the Lagrangian and constraint Jacobian at the optimum | -   |
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from solver.body import JOINTS, LINKS, Body
+from solver.conditions import Conditions, conditions_for
+from solver.solution import SEAT_OFF_SHARE_OF_BW, Solution
+from solver.solve import CONTACT_WIDTHS_M, RawSolution, StageRun, StartRun, _prepare_grid
+
+DELTA = 0.005  # relative step of the central differences
+NLP_STEP = 1e-4  # relative step for differentiating the conditions and the outputs along the NLP direction
+# The trunk joints' torques are about 1 N m and their peaks jump between local maxima (not differentiable; the
+# two methods disagreed there only): the outputs are the joints a device would drive.
+OUTPUT_JOINTS = ("ankle", "knee", "hip")
+
+
+@dataclass(frozen=True)
+class Parameter:
+    name: str
+    unit: str
+    value: Callable[[Body, dict[str, float]], float]
+    scaled: Callable[[Body, dict[str, float], float], tuple[Body, dict[str, float]]]
+
+
+def _scale_array(body: Body, field: str, i: int, factor: float, extra: tuple[str, ...] = ()) -> Body:
+    changes = {}
+    for name in (field, *extra):
+        arr = getattr(body, name).copy()
+        arr[i] *= factor
+        changes[name] = arr
+    return dataclasses.replace(body, **changes)
+
+
+def _body_param(kind: str, field: str, i: int, unit: str, extra: tuple[str, ...] = ()) -> Parameter:
+    label = LINKS[i] if kind in ("mass", "length", "inertia") else JOINTS[i]
+    return Parameter(
+        f"{kind}:{label}",
+        unit,
+        lambda b, m: float(getattr(b, field)[i]),
+        lambda b, m, f: (_scale_array(b, field, i, f, extra), m),
+    )
+
+
+def _model_param(name: str, key: str, unit: str) -> Parameter:
+    return Parameter(
+        name, unit, lambda b, m: float(m[key]), lambda b, m, f: (b, dict(m, **{key: m[key] * f}))
+    )
+
+
+def parameters() -> list[Parameter]:
+    """Every parameter the sensitivities cover; a length scales its COM distance with it (the same segment)."""
+    out = [_body_param("mass", "mass_kg", i, "kg") for i in range(6)]
+    out += [_body_param("length", "length_m", i, "m", ("com_m",)) for i in range(6)]
+    out += [_body_param("inertia", "inertia_kgm2", i, "kg m^2") for i in range(6)]
+    out += [_body_param("stiffness", "stiffness_Nm_rad", i, "N m/rad") for i in (3, 4, 5)]
+    out += [_body_param("damping", "damping_Nms_rad", i, "N m s/rad") for i in (3, 4, 5)]
+    out += [
+        _model_param("seat_stiffness_exponent", "seat_alpha", "1/m"),
+        _model_param("seat_damping", "seat_beta", "N s/m"),
+        _model_param("knee_effort_weight", "knee_weight", "1"),
+        _model_param("torque_rate_weight", "rate_weight", "s^2"),
+    ]
+    return out
+
+
+def _model_of(cond: Conditions) -> dict[str, float]:
+    knee = cond.knee_weight if cond.knee_weight is not None else cond.scenario.knee_effort_weight
+    return {
+        "seat_alpha": cond.seat_alpha,
+        "seat_beta": cond.seat_beta,
+        "rate_weight": cond.rate_weight,
+        "knee_weight": knee,
+    }
+
+
+def outputs(sol: Solution) -> dict[str, float]:
+    """Peak |torque| per joint, peak vertical GRF and seat-off time (interpolated between nodes)."""
+    out = {f"peak_torque_Nm:{j}": float(np.abs(sol.torque[:, JOINTS.index(j)]).max()) for j in OUTPUT_JOINTS}
+    out["peak_grf_N"] = float(sol.grf[:, 1].max())
+    fy, limit = sol.seat[:, 1], SEAT_OFF_SHARE_OF_BW * sol.bw
+    below = np.nonzero(fy[1:] < limit)[0]
+    if below.size:
+        k = int(below[0]) + 1
+        frac = (fy[k - 1] - limit) / (fy[k - 1] - fy[k])
+        out["seat_off_s"] = float(sol.t[k - 1] + frac * (sol.t[k] - sol.t[k - 1]))
+    else:
+        out["seat_off_s"] = float("nan")
+    return out
+
+
+def _solution_at(base: Solution, cond: Conditions, w: np.ndarray) -> Solution:
+    eps = CONTACT_WIDTHS_M[-1]
+    run = StartRun("sensitivity", [StageRun("sensitivity", eps, "", True, 0, 0.0, 0.0)], w, 0.0, True)
+    raw = RawSolution(cond, base.raw.problem, w, run, [run])
+    return Solution(base.scenario, raw)
+
+
+def _conditions(base: Solution, param: Parameter, factor: float) -> Conditions:
+    cond = base.raw.conditions
+    body, model = param.scaled(cond.body, _model_of(cond), factor)
+    return conditions_for(base.scenario, CONTACT_WIDTHS_M[-1], body=body, **model)
+
+
+def _normalize(dy: dict[str, float], y: dict[str, float], rel_step: float) -> dict[str, float]:
+    return {k: (dy[k] / rel_step) / y[k] if y[k] else float("nan") for k in y}
+
+
+def by_differences(sol: Solution, params: list[Parameter] | None = None) -> dict[str, dict[str, float]]:
+    prepared = _prepare_grid(sol.scenario.num_nodes)
+    lbg, ubg = prepared.problem.constraint_bounds()
+    run = sol.raw.chosen
+    assert run.lam_x is not None and run.lam_g is not None
+    y0 = outputs(sol)
+    eps = CONTACT_WIDTHS_M[-1]
+    result = {}
+    for param in params or parameters():
+        ys: list[dict[str, float]] = []
+        for factor in (1 + DELTA, 1 - DELTA):
+            cond = _conditions(sol, param, factor)
+            out = prepared.warm(
+                x0=run.w,
+                lam_x0=run.lam_x,
+                lam_g0=run.lam_g,
+                p=cond.params(eps),
+                lbx=cond.lbx,
+                ubx=cond.ubx,
+                lbg=lbg,
+                ubg=ubg,
+            )
+            if not prepared.warm.stats()["success"]:
+                ys = []
+                break
+            ys.append(outputs(_solution_at(sol, cond, np.asarray(out["x"]).ravel())))
+        if len(ys) < 2:
+            result[param.name] = {k: float("nan") for k in y0}
+            continue
+        dy = {k: 0.5 * (ys[0][k] - ys[1][k]) for k in y0}
+        result[param.name] = _normalize(dy, y0, DELTA)
+    return result
+
+
+def by_nlp(sol: Solution, params: list[Parameter] | None = None) -> dict[str, dict[str, float]]:
+    prepared = _prepare_grid(sol.scenario.num_nodes)
+    solver = prepared.cold
+    hess_fn = solver.get_function("nlp_hess_l")
+    jac_fn = solver.get_function("nlp_jac_g")
+    grad_fn = solver.get_function("nlp_grad")
+    run = sol.raw.chosen
+    assert run.lam_x is not None and run.lam_g is not None
+    w, lam_g, lam_x = run.w, run.lam_g, run.lam_x
+    cond0 = sol.raw.conditions
+    eps = CONTACT_WIDTHS_M[-1]
+    p0 = cond0.params(eps)
+    lbg, _ = prepared.problem.constraint_bounds()
+    h_triu = np.asarray(hess_fn(w, p0, 1.0, lam_g).full())
+    hess = h_triu + h_triu.T - np.diag(np.diag(h_triu))
+    jac = np.asarray(jac_fn(w, p0)[1].full())
+    # active set: fixed variables and bounds with a multiplier; all dynamics rows, active inequality rows
+    scale = max(np.abs(lam_x).max(), 1.0)
+    fixed = (cond0.lbx == cond0.ubx) | (np.abs(lam_x) > 1e-6 * scale)
+    free = ~fixed
+    rows = np.isfinite(lbg) | (np.abs(lam_g) > 1e-6 * max(np.abs(lam_g).max(), 1.0))
+    ja = jac[rows]
+    nf, na = int(free.sum()), int(rows.sum())
+    kkt = np.zeros((nf + na, nf + na))
+    kkt[:nf, :nf] = hess[np.ix_(free, free)]
+    kkt[:nf, nf:] = ja[:, free].T
+    kkt[nf:, :nf] = ja[:, free]
+    y0 = outputs(sol)
+
+    def grad_and_g(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        res = grad_fn(w, p, 1.0, lam_g)
+        return np.asarray(res[2]).ravel(), np.asarray(res[1]).ravel()
+
+    plist = params or parameters()
+    moves, rhs_all = [], []
+    for param in plist:
+        plus, minus = _conditions(sol, param, 1 + NLP_STEP), _conditions(sol, param, 1 - NLP_STEP)
+        dp = (plus.params(eps) - minus.params(eps)) / 2
+        gl_p, g_p = grad_and_g(p0 + dp)
+        gl_m, g_m = grad_and_g(p0 - dp)
+        dw = np.zeros_like(w)
+        # fixed variables move with their bounds (start and end poses, torques); active bounds stay put
+        moving = cond0.lbx == cond0.ubx
+        dw[moving] = ((plus.lbx - minus.lbx) / 2)[moving]
+        rhs_all.append(
+            np.concatenate(
+                [
+                    -((gl_p - gl_m)[free] / 2 + hess[np.ix_(free, fixed)] @ dw[fixed]),
+                    -((g_p - g_m)[rows] / 2 + ja[:, fixed] @ dw[fixed]),
+                ]
+            )
+        )
+        moves.append((param, plus, minus, dw))
+    solved = np.linalg.solve(kkt, np.column_stack(rhs_all))  # one factorization for every parameter
+    result = {}
+    for j, (param, plus, minus, dw) in enumerate(moves):
+        dw[free] = solved[:nf, j]
+        y_plus = outputs(_solution_at(sol, plus, w + dw))
+        y_minus = outputs(_solution_at(sol, minus, w - dw))
+        dy = {k: 0.5 * (y_plus[k] - y_minus[k]) for k in y0}
+        result[param.name] = _normalize(dy, y0, NLP_STEP)
+    return result
+
+
+SIZEABLE = 0.02  # entries below this |S| are compared in absolute, not relative, terms
+
+
+def disagreement(a: dict[str, dict[str, float]], b: dict[str, dict[str, float]]) -> float:
+    """Largest relative difference between two sensitivity tables over the sizeable entries."""
+    worst = 0.0
+    for name, row in a.items():
+        for key, va in row.items():
+            vb = b[name][key]
+            if np.isfinite(va) and np.isfinite(vb) and max(abs(va), abs(vb)) >= SIZEABLE:
+                worst = max(worst, abs(va - vb) / max(abs(va), abs(vb)))
+    return worst
+
+
+def sensitivities(sol: Solution) -> dict[str, Any]:
+    """Both methods side by side, their largest disagreement, and the parameters ranked per output."""
+    params = parameters()
+    fd, nlp = by_differences(sol, params), by_nlp(sol, params)
+    y0 = outputs(sol)
+    ranking = {
+        key: sorted(((p.name, nlp[p.name][key]) for p in params), key=lambda item: -abs(item[1]))
+        for key in y0
+    }
+    return {
+        "outputs": y0,
+        "parameters": [{"name": p.name, "unit": p.unit} for p in params],
+        "differences": fd,
+        "nlp": nlp,
+        "max_relative_disagreement": disagreement(fd, nlp),
+        "ranking": {
+            k: [{"parameter": n, "sensitivity": v} for n, v in items] for k, items in ranking.items()
+        },
+        "definition": "percent change of the output per percent change of the parameter",
+        "relative_step": {"differences": DELTA, "nlp": NLP_STEP},
+    }

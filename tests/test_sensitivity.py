@@ -1,0 +1,32 @@
+"""Sensitivities: central differences over warm-started re-solves and the NLP's parametric sensitivity agree."""
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.slow
+
+
+def test_the_two_methods_agree_within_five_percent(solved):
+    from solver.sensitivity import disagreement, sensitivities
+
+    sol = solved(num_nodes=50)
+    res = sensitivities(sol)
+    assert res["max_relative_disagreement"] < 0.05
+    assert disagreement(res["differences"], res["nlp"]) == res["max_relative_disagreement"]
+    # physically expected signs: a heavier upper torso asks for more knee and hip torque and more GRF
+    nlp = res["nlp"]["mass:upper_torso"]
+    assert nlp["peak_torque_Nm:knee"] > 0.1 and nlp["peak_torque_Nm:hip"] > 0.1 and nlp["peak_grf_N"] > 0.1
+    # a costlier knee (Eq. 11) lowers the knee's peak and raises the hip's
+    w = res["nlp"]["knee_effort_weight"]
+    assert w["peak_torque_Nm:knee"] < 0 < w["peak_torque_Nm:hip"]
+    ranked = res["ranking"]["peak_torque_Nm:knee"]
+    assert abs(ranked[0]["sensitivity"]) >= abs(ranked[-1]["sensitivity"])
+    assert len(res["parameters"]) == 28
+
+
+def test_disagreement_can_fail():
+    from solver.sensitivity import disagreement
+
+    a = {"p": {"y": 0.5, "z": 0.001}}
+    assert disagreement(a, {"p": {"y": 0.5, "z": 0.0}}) == 0.0  # tiny entries are not compared
+    assert np.isclose(disagreement(a, {"p": {"y": 0.4, "z": 0.001}}), 0.2)
