@@ -72,6 +72,17 @@ class StsWorker(Worker):
 
     heartbeat_grace_s = 15
 
+    def subscribe(self) -> None:
+        """RQ's subscribe with the pubsub thread waking every second instead of every 60 s: on a warm shutdown RQ
+        unsubscribes and then joins that thread (redis-py 8 joins without a timeout), so an idle worker took up to
+        a minute to exit on SIGTERM/SIGINT; now it exits within about a second."""
+        self.log.info("Worker %s: subscribing to channel %s", self.name, self.pubsub_channel_name)
+        self.pubsub = self.connection.pubsub()
+        self.pubsub.subscribe(**{self.pubsub_channel_name: self.handle_payload})
+        self.pubsub_thread = self.pubsub.run_in_thread(  # type: ignore[assignment]  # RQ types it None
+            sleep_time=1, daemon=True, exception_handler=self._pubsub_exception_handler
+        )
+
     def get_heartbeat_ttl(self, job: Job, working_time: float = 0.0) -> int:
         interval = self.job_monitoring_interval
         if job.timeout and job.timeout > 0:
