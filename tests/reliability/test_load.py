@@ -1,0 +1,27 @@
+"""A bounded burst (the small edition of bench/load.py): 200 concurrent submissions of 4 distinct scenarios make
+exactly one solve each, nothing is dropped, and cache hits measured while the workers are busy keep p99 < 50 ms."""
+
+from __future__ import annotations
+
+import pytest
+
+from bench.load import P99_TARGET_MS, distinct_scenarios, run_load
+from tests.reliability.conftest import Procs
+
+pytestmark = pytest.mark.slow
+
+
+def test_a_burst_of_200_submissions_makes_one_solve_per_scenario_and_cache_hits_stay_fast(
+    procs: Procs,
+) -> None:
+    r = procs.redis()
+    for _ in range(2):
+        procs.worker(r.url, prepare_nodes=100)
+    base = procs.api(r.url)  # rate limit off: the burst stands for many clients
+    report = run_load(base, r.client(), distinct_scenarios(4, num_nodes=100), submissions=200, timeout_s=120)
+    print("\n".join(report.lines()))
+    assert report.statuses == {202: 200}, report.statuses
+    assert report.nothing_dropped
+    assert report.one_solve_each, report.runs
+    assert len(report.hit_ms) >= 100 and report.hit_errors == 0
+    assert report.pct(0.99) < P99_TARGET_MS, report.lines()
