@@ -6,9 +6,9 @@ import time
 
 from solver.scenario import Scenario
 from solver.solution import Solution
-from solver.solve import DEFAULT_TIME_LIMIT_S, ProgressFn, prepare, solve_raw
+from solver.solve import DEFAULT_TIME_LIMIT_S, ProgressFn, WarmSeed, prepare, solve_raw
 
-__all__ = ["Scenario", "Solution", "prepare", "solve"]
+__all__ = ["Scenario", "Solution", "WarmSeed", "prepare", "solve"]
 
 
 def solve(
@@ -16,13 +16,14 @@ def solve(
     progress: ProgressFn | None = None,
     time_limit_s: float = DEFAULT_TIME_LIMIT_S,
     starts: list[str] | None = None,
+    seed: WarmSeed | None = None,
 ) -> Solution:
     """Solve one scenario with the full robustness strategy; raises solver.exceptions.SolveFailed.
 
     An assisted scenario is solved twice: with the device, and without it for the comparison in the result."""
     t0 = time.perf_counter()
     solution = Solution(
-        scenario, solve_raw(scenario, progress=progress, time_limit_s=time_limit_s, starts=starts)
+        scenario, solve_raw(scenario, progress=progress, time_limit_s=time_limit_s, starts=starts, seed=seed)
     )
     if scenario.assisted:
         plain = scenario.with_changes(assist_knee_pct=0.0, assist_hip_pct=0.0)

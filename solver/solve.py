@@ -22,7 +22,7 @@ from solver.codegen import ensure_compiled, nlp_options
 from solver.conditions import COST_SCALE, Conditions, conditions_for
 from solver.exceptions import SolveFailed
 from solver.guess import STARTS, guess
-from solver.problem import N_VARS_PER_NODE, BuiltProblem, build_problem
+from solver.problem import N_VARS_PER_NODE, BuiltProblem, VariableViews, build_problem
 from solver.version import SOLVER_SETTINGS
 
 CONTACT_WIDTHS_M: list[float] = list(SOLVER_SETTINGS["contact_widths_m"])  # type: ignore[call-overload]
@@ -35,8 +35,11 @@ LINEAGE_TOLERANCE = 0.05
 REFINE_MAX_ITER = 100
 # A cold start from a guess sometimes wanders for hundreds of iterations where a neighbouring path takes fifty
 # (IPOPT's path is chaotic in this nonconvex problem): cap it, then retry with a smaller initial barrier
-# parameter, then without a cap. (solver, iteration budget) per rung; budgets in iterations keep it deterministic.
-COLD_LADDER: tuple[tuple[str, int | None], ...] = (("cold", 80), ("retry", 200), ("cold", None))
+# parameter, then with a wider cap; a start that fails all three is dropped (the others carry the solve).
+# (solver, iteration budget) per rung; budgets in iterations keep it deterministic.
+COLD_LADDER: tuple[tuple[str, int | None], ...] = (("cold", 80), ("retry", 200), ("cold", 400))
+# A warm start from a neighbour's optimum that needs more than this has not carried over: the full strategy runs.
+SEED_MAX_ITER = 60
 # The grid on which the refined coarse basins are compared.
 COMPARE_NODES = 100
 MAX_ITER = 800
@@ -210,22 +213,56 @@ def _violation(prepared: Prepared, g: np.ndarray, lbg: np.ndarray, ubg: np.ndarr
     return float(np.max(np.maximum(0.0, np.maximum(lbg - g, g - ubg)), initial=0.0))
 
 
+@dataclass
+class WarmSeed:
+    """A finished solve's optimum (primal and dual), to warm-start a nearby scenario from. JSON-friendly."""
+
+    num_nodes: int
+    w: list[float]
+    lam_x: list[float]
+    lam_g: list[float]
+
+    @classmethod
+    def of(cls, raw: RawSolution) -> WarmSeed:
+        run = raw.chosen
+        assert run.lam_x is not None and run.lam_g is not None
+        return cls(
+            raw.problem.num_intervals,
+            list(map(float, run.w)),
+            list(map(float, run.lam_x)),
+            list(map(float, run.lam_g)),
+        )
+
+    def as_run(self) -> StartRun:
+        return StartRun(
+            "neighbour", [], np.asarray(self.w), 0.0, True, np.asarray(self.lam_x), np.asarray(self.lam_g)
+        )
+
+
 def solve_raw(
     scenario_obj: Any,
     progress: ProgressFn | None = None,
     time_limit_s: float = DEFAULT_TIME_LIMIT_S,
     starts: list[str] | None = None,
+    seed: WarmSeed | None = None,
 ) -> RawSolution:
     """Multi-start on the coarse grid, then the fine grid from the coarse optimum; raises SolveFailed.
 
     Seeding every fine grid from the same coarse optimum keeps the answer in one basin of the seat-off
     ripple, so results at 100 and 200 nodes belong together (grid convergence) and the fine solve is short.
+    With `seed` (a neighbouring scenario's optimum), one warm-started solve from it is tried first; if it does
+    not converge, the full strategy runs. A seeded answer may lie in another basin than the unseeded one.
     """
     t_start = time.perf_counter()
     deadline = t_start + time_limit_s
     n = scenario_obj.num_nodes
     if progress is not None:
         progress = _monotone(progress)
+    if seed is not None:
+        seeded = _from_seed(scenario_obj, seed, progress, deadline)
+        if seeded is not None:
+            seeded.wall_s = time.perf_counter() - t_start
+            return seeded
     if n <= COARSE_NODES:
         return _multistart(scenario_obj, progress, deadline, starts)
     coarse = _multistart(scenario_obj.with_changes(num_nodes=COARSE_NODES), progress, deadline, starts)
@@ -268,6 +305,36 @@ def solve_raw(
     current.coarse_objectives = {r.name: r.objective for r in coarse.starts}
     current.wall_s = time.perf_counter() - t_start
     return current
+
+
+def _from_seed(
+    scenario_obj: Any, seed: WarmSeed, progress: ProgressFn | None, deadline: float
+) -> RawSolution | None:
+    n = scenario_obj.num_nodes
+    prepared = _prepare_grid(n)
+    run = seed.as_run()
+    r_c, u_c = VariableViews(seed.num_nodes).split(run.w)
+    w0 = prepared.problem.views.join(
+        _interp_rows(r_c, seed.num_nodes + 1, N_LINKS, n).reshape(-1, N_LINKS),
+        _interp_rows(u_c, seed.num_nodes + 1, N_LINKS, n).reshape(-1, N_LINKS),
+    )
+    duals = _refine_duals(run, seed.num_nodes, n)
+    try:
+        out = _multistart(
+            scenario_obj,
+            progress,
+            deadline,
+            None,
+            seeds={"neighbour": w0},
+            first_width=-1,
+            duals={"neighbour": duals},
+            budget=SEED_MAX_ITER,
+        )
+    except SolveFailed as exc:
+        if exc.kind == "timed_out":
+            raise
+        return None
+    return out
 
 
 def refinement_levels(n: int) -> list[int]:
@@ -326,6 +393,7 @@ def _multistart(
     seeds: dict[str, np.ndarray] | None = None,
     first_width: int = 0,
     duals: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,
+    budget: int | None = None,
 ) -> RawSolution:
     """Each start through the contact continuation (from width index first_width on)."""
     n = scenario_obj.num_nodes
@@ -378,14 +446,15 @@ def _multistart(
                     "ubg": ubg,
                 }
                 if lam_x is None:
-                    rungs = [(getattr(prepared, kind), budget) for kind, budget in COLD_LADDER]
+                    rungs = [(getattr(prepared, kind), cap) for kind, cap in COLD_LADDER]
                 else:
-                    rungs = [(prepared.warm, REFINE_MAX_ITER if seeds and len(seeds) > 1 else None)]
+                    competing = REFINE_MAX_ITER if seeds and len(seeds) > 1 else None
+                    rungs = [(prepared.warm, budget if budget is not None else competing)]
                     args.update(lam_x0=lam_x, lam_g0=lam_g)
-                for solver, budget in rungs:
+                for solver, cap in rungs:
                     t0 = time.perf_counter()
                     prepared.listener.calls = 0
-                    prepared.listener.budget = budget
+                    prepared.listener.budget = cap
                     out = solver(**args)
                     stats = solver.stats()
                     stages.append(
@@ -412,6 +481,8 @@ def _multistart(
                         "IPOPT stopped at the solve's time limit",
                         solver_status=stats["return_status"],
                     )
+                if not stats["success"]:
+                    break  # a stage that failed on every rung ends this start: continuing from it wastes time
             last = stages[-1]
             runs.append(
                 StartRun(
