@@ -145,7 +145,8 @@ def _enqueue(queue: Queue, scenario: ScenarioCreate, sid: str, settings: Setting
         # A worker killed mid-solve leaves its job abandoned; RQ's maintenance re-enqueues it while retries last.
         # A solver failure is final (the task sets retries_left = 0 before failing).
         retry=Retry(max=settings.job_retries) if settings.job_retries > 0 else None,
-        description=f"solve {sid[:12]} {scenario.label or ''}".strip(),
+        # The label as a JSON string literal: control characters escaped, so it cannot forge lines in worker logs.
+        description=f"solve {sid[:12]} {json.dumps(scenario.label) if scenario.label else ''}".strip(),
         job_id=sid,
         unique=True,
     )

@@ -114,3 +114,8 @@ def test_text_is_data_never_markup(procs: Procs) -> None:
         assert bad.headers["x-content-type-options"] == "nosniff"
         page = client.get("/")
         assert page.headers["x-content-type-options"] == "nosniff"
+        forged = client.post(
+            "/api/v1/solves", json={"num_nodes": 20, "label": "ok\n12:00:00 worker: Job OK (fake)"}
+        )
+        job = Job.fetch(forged.json()["id"], connection=r.client(), serializer=JSONSerializer)
+        assert "\n" not in (job.description or "")  # a label cannot forge lines in the worker's log

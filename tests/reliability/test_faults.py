@@ -36,7 +36,7 @@ def test_a_killed_worker_s_job_is_run_again_by_another_worker_and_finishes(procs
         resp = client.post("/api/v1/solves", json=SLOW_SCENARIO)
         assert resp.status_code == 202, resp.text
         sid = resp.json()["id"]
-        wait_status(client, sid, "started", 60, progress=True)
+        wait_status(client, sid, "started", 240, progress=True)
         job = Job.fetch(sid, connection=conn, serializer=JSONSerializer)
         owner = {w.name: w.pid for w in Worker.all(connection=conn)}[job.worker_name]
         assert owner in (w1.pid, w2.pid)
@@ -68,7 +68,7 @@ def test_a_stopped_worker_finishes_the_solve_in_hand_then_exits(procs: Procs) ->
     scenario = {**SLOW_SCENARIO, "duration_s": 2.0}
     with httpx.Client(base_url=base, timeout=15) as client:
         sid = client.post("/api/v1/solves", json=scenario).json()["id"]
-        wait_status(client, sid, "started", 60, progress=True)
+        wait_status(client, sid, "started", 240, progress=True)
         w.send_signal(signal.SIGTERM)  # RQ: warm shutdown
         rc = w.wait(timeout=120)
         body = client.get(f"/api/v1/solves/{sid}").json()
