@@ -85,3 +85,21 @@ def test_queued_and_finished_work_survives_a_redis_restart_and_the_api_answers_5
         assert poll_until_done(client, queued, 120)["status"] == "finished"
     conn = r.client()
     assert store.runs(conn, done) == 1 and store.runs(conn, queued) == 1
+
+
+@pytest.mark.slow
+def test_workers_ride_out_a_redis_crash_and_take_the_next_job(procs: Procs) -> None:
+    r = procs.redis(persistent=True)
+    w = procs.worker(r.url)
+    base = procs.api(r.url, STS_REDIS_TIMEOUT_S="0.5")
+    r.stop(signal.SIGKILL)
+    time.sleep(3)  # the worker's dequeue fails and it retries with backoff
+    r.start()
+    with httpx.Client(base_url=base, timeout=10) as client:
+        deadline = time.monotonic() + 20
+        while client.get("/api/v1/health").status_code != 200:
+            assert time.monotonic() < deadline, "the API did not recover after Redis came back"
+            time.sleep(0.2)
+        sid = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 3.3}).json()["id"]
+        assert poll_until_done(client, sid, 60)["status"] == "finished"
+    assert w.poll() is None  # the same worker process, never restarted
