@@ -3,6 +3,7 @@ solver cannot satisfy, and a time limit that frees the worker."""
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Iterator
 
@@ -100,8 +101,13 @@ def test_an_impossible_scenario_fails_cleanly_with_its_reason_and_is_not_retried
         assert "no start converged" in body["error"]["message"]
         assert store.runs(r.client(), sid) == 1  # a solver failure is final: not retried
         # the worker is free: the next scenario solves
-        ok = client.post("/api/v1/solves", json={"num_nodes": 20}).json()["id"]
+        label = "<img src=x onerror=alert(1)>"
+        ok = client.post("/api/v1/solves", json={"num_nodes": 20, "label": label}).json()["id"]
         assert poll_until_done(client, ok, 120)["status"] == "finished"
+        # where a label is shown (dashboard legends), it is text: HTML-escaped on the server
+        figures = client.get("/api/v1/compare", params={"ids": ok}).json()
+        assert figures["labels"] == ["&lt;img src=x onerror=alert(1)&gt;"]
+        assert label not in json.dumps(figures)
 
 
 @pytest.mark.slow
