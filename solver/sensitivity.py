@@ -249,15 +249,28 @@ def sensitivities(sol: Solution) -> dict[str, Any]:
         key: sorted(((p.name, nlp[p.name][key]) for p in params), key=lambda item: -abs(item[1]))
         for key in y0
     }
-    return {
-        "outputs": y0,
-        "parameters": [{"name": p.name, "unit": p.unit} for p in params],
-        "differences": fd,
-        "nlp": nlp,
-        "max_relative_disagreement": disagreement(fd, nlp),
-        "ranking": {
-            k: [{"parameter": n, "sensitivity": v} for n, v in items] for k, items in ranking.items()
-        },
-        "definition": "percent change of the output per percent change of the parameter",
-        "relative_step": {"differences": DELTA, "nlp": NLP_STEP},
-    }
+    return _finite(
+        {
+            "outputs": y0,
+            "parameters": [{"name": p.name, "unit": p.unit} for p in params],
+            "differences": fd,
+            "nlp": nlp,
+            "max_relative_disagreement": disagreement(fd, nlp),
+            "ranking": {
+                k: [{"parameter": n, "sensitivity": v} for n, v in items] for k, items in ranking.items()
+            },
+            "definition": "percent change of the output per percent change of the parameter",
+            "relative_step": {"differences": DELTA, "nlp": NLP_STEP},
+        }
+    )
+
+
+def _finite(obj: Any) -> Any:
+    """JSON-ready: NaN (a re-solve that did not converge, a seat-off that did not happen) becomes None."""
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    return obj

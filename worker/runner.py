@@ -29,7 +29,7 @@ from worker.settings import WorkerSettings
 
 log = logging.getLogger("sts.worker")
 
-ALLOWED_FUNCTIONS = frozenset({store.TASK})
+ALLOWED_FUNCTIONS = frozenset({store.TASK, store.SENSITIVITY_TASK})
 
 
 class JobRefused(Exception):

@@ -24,6 +24,7 @@ PREFIX = "sts"
 DEFAULT_REDIS_URL = "redis://127.0.0.1:6379/0"  # STS_REDIS_URL overrides it (API and workers alike)
 QUEUE_NAME = "sts-solves"
 TASK = "worker.tasks.run_solve"  # the API enqueues by this dotted name; it never imports the task
+SENSITIVITY_TASK = "worker.sensitivity.run_sensitivity"
 
 
 RUNS_KEY = f"{PREFIX}:runs"
@@ -51,6 +52,14 @@ def redacted(url: str) -> str:
 
 def result_key(scenario_id: str) -> str:
     return f"{PREFIX}:result:{scenario_id}"
+
+
+def sensitivity_key(scenario_id: str) -> str:
+    return f"{PREFIX}:sensitivity:{scenario_id}"
+
+
+def sensitivity_job_id(scenario_id: str) -> str:
+    return f"{scenario_id}-sensitivity"
 
 
 def failure_key(scenario_id: str) -> str:
