@@ -65,6 +65,7 @@ function renderSolveList(ids, results) {
     el("code", { class: "sid", title: r.scenario_id }, r.scenario_id.slice(0, 10)),
     el("a", { href: `${API}/solves/${r.scenario_id}/result.csv`, download: "" }, "CSV"),
     el("a", { href: `${API}/solves/${r.scenario_id}` }, "JSON"),
+    el("a", { href: `/sensitivity?id=${encodeURIComponent(r.scenario_id)}` }, "Sensitivity"),
     el("button", { type: "button", class: "small", "aria-label": `Remove ${displayLabel(r.label, r.scenario_id)} from the comparison`,
       onclick: () => {
         removeFromCompare(r.scenario_id);

@@ -13,3 +13,8 @@ router = APIRouter(include_in_schema=False)
 @router.api_route("/study", methods=["GET", "HEAD"])
 def study_page(request: Request) -> Response:
     return _page("study.html", request)
+
+
+@router.api_route("/sensitivity", methods=["GET", "HEAD"])
+def sensitivity_page(request: Request) -> Response:
+    return _page("sensitivity.html", request)
