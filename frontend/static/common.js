@@ -137,8 +137,25 @@ export const compareUrl = (ids) => `/compare?ids=${ids.map(encodeURIComponent).j
 export const displayLabel = (label, id) => (label ? String(label) : `solve ${String(id).slice(0, 8)}`);
 
 // --- API --------------------------------------------------------------------------------------------------------
-export async function apiJson(url, options = {}) {
-  const r = await fetch(url, { headers: { Accept: "application/json" }, ...options });
+// --- API key: when the service asks for one (STS_API_KEYS), it is kept in this browser and sent as X-API-Key ------
+const KEY_STORE = "sts_api_key";
+export const apiKey = () => localStorage.getItem(KEY_STORE) || "";
+
+function withKey(options) {
+  const headers = { Accept: "application/json", ...(options.headers || {}) };
+  if (apiKey()) headers["X-API-Key"] = apiKey();
+  return { ...options, headers };
+}
+
+export async function apiJson(url, options = {}, retried = false) {
+  const r = await fetch(url, withKey(options));
+  if (r.status === 401 && !retried) {
+    const key = window.prompt("This service needs an API key (X-API-Key). Enter it to continue:");
+    if (key) {
+      localStorage.setItem(KEY_STORE, key.trim());
+      return apiJson(url, options, true);
+    }
+  }
   let body = null;
   try {
     body = await r.json();

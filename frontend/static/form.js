@@ -2,7 +2,7 @@
 // with live progress (Server-Sent Events, polling as the fallback), the result, and the comparison set.
 
 import {
-  addToCompare, API, apiJson, clearCompare, color, compareUrl, COMPARE_MAX, displayLabel, el, escapeHtml, fmt,
+  addToCompare, API, apiJson, apiKey, clearCompare, color, compareUrl, COMPARE_MAX, displayLabel, el, escapeHtml, fmt,
   fmtG, getCompareSet, JOINT_NAMES, loadFields, PHASE_NAMES, problemText, rangeText, removeFromCompare, validateField,
 } from "./common.js";
 import { StickFigure, TimeControl } from "./stick.js";
@@ -245,7 +245,8 @@ function follow(solve) {
   const me = { id: solve.id };
   current = me;
   setProgress(solve.status === "started" ? "Solving…" : "Queued: waiting for a worker…", 0, 1);
-  if (!window.EventSource) { poll(me); return; }
+  // EventSource cannot send X-API-Key: with a key, follow the solve by polling instead.
+  if (!window.EventSource || apiKey()) { poll(me); return; }
   const es = new EventSource(solve.links.events);
   me.events = es;
   es.addEventListener("progress", (e) => { if (current === me) onProgress(JSON.parse(e.data)); });
