@@ -1,7 +1,7 @@
 # The whole service in containers: Redis, the API and the solver workers, the latter two from one Dockerfile.
 #   docker compose up --build -d                  # API at http://localhost:8000/
 #   docker compose up -d --scale worker=4         # four solver workers against the one Redis
-# Times: IPOPT stops a solve stage at STS_SOLVER_TIME_LIMIT_S (a solve has about two such stages), RQ kills a job
+# Times: the solver stops a whole solve at STS_SOLVER_TIME_LIMIT_S (checked at every IPOPT iteration), RQ kills a job
 # at STS_JOB_TIMEOUT_S, and the worker's stop grace period is longer than that, so that stopping or scaling down
 # lets a running solve finish (warm shutdown) instead of killing it.
 
