@@ -31,7 +31,11 @@ sys.path.insert(0, str(REPO))
 
 from worker.serve import free_port, start_redis, wait_for_port  # noqa: E402
 
-COLD_SCENARIOS = [{"duration_s": 1.8}, {"duration_s": 1.3}, {"duration_s": 2.3}]  # num_nodes 100 (the default)
+COLD_SCENARIOS = [
+    {"duration_s": 1.8},
+    {"duration_s": 1.3},
+    {"duration_s": 2.3},
+]  # num_nodes 100 (the default)
 
 
 def pct(values: list[float], q: float) -> float:
@@ -75,8 +79,9 @@ def latency(c: httpx.Client, method: str, url: str, n: int, body: dict | None = 
     return out
 
 
-async def throughput(base: str, method: str, url: str, seconds: float, concurrency: int,
-                     body: dict | None = None) -> tuple[float, int]:
+async def throughput(
+    base: str, method: str, url: str, seconds: float, concurrency: int, body: dict | None = None
+) -> tuple[float, int]:
     """Keep-alive connections driven by a lean raw HTTP/1.1 client (httpx's own cost would dominate on 2 cores)."""
     host, port = base.removeprefix("http://").split(":")
     payload = json.dumps(body).encode() if body is not None else b""
@@ -112,7 +117,9 @@ def main() -> int:
     ap.add_argument("--requests", type=int, default=1000, help="sequential requests per latency figure")
     ap.add_argument("--seconds", type=float, default=5.0, help="duration of each throughput run")
     ap.add_argument("--concurrency", type=int, default=16)
-    ap.add_argument("--repeat", type=int, default=2, help="cold solves per scenario, direct and through the API")
+    ap.add_argument(
+        "--repeat", type=int, default=2, help="cold solves per scenario, direct and through the API"
+    )
     args = ap.parse_args()
     os.environ.setdefault("STS_CACHE_DIR", str(REPO / ".sts-cache"))
 
@@ -120,10 +127,30 @@ def main() -> int:
     env = dict(os.environ, STS_REDIS_URL=redis_url)
     port = free_port()
     procs = [
-        subprocess.Popen([sys.executable, "-m", "worker.cli", "worker", "--count", "1"], cwd=REPO, env=env,
-                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL),
-        subprocess.Popen([sys.executable, "-m", "uvicorn", "app.main:app", "--host", "127.0.0.1", "--port",
-                          str(port), "--no-access-log", "--log-level", "warning"], cwd=REPO, env=env),
+        subprocess.Popen(
+            [sys.executable, "-m", "worker.cli", "worker", "--count", "1"],
+            cwd=REPO,
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        ),
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "uvicorn",
+                "app.main:app",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                str(port),
+                "--no-access-log",
+                "--log-level",
+                "warning",
+            ],
+            cwd=REPO,
+            env=env,
+        ),
     ]
     base = f"http://127.0.0.1:{port}"
     try:
@@ -168,10 +195,12 @@ def main() -> int:
             latency(c, "POST", "/api/v1/solves", 50, default)  # warm-up
             post_ms = latency(c, "POST", "/api/v1/solves", args.requests, default)
             get_ms = latency(c, "GET", f"/api/v1/solves/{sid}", args.requests)
-        post_rps, post_err = asyncio.run(throughput(base, "POST", "/api/v1/solves", args.seconds, args.concurrency,
-                                                    default))
-        get_rps, get_err = asyncio.run(throughput(base, "GET", f"/api/v1/solves/{sid}", args.seconds,
-                                                  args.concurrency))
+        post_rps, post_err = asyncio.run(
+            throughput(base, "POST", "/api/v1/solves", args.seconds, args.concurrency, default)
+        )
+        get_rps, get_err = asyncio.run(
+            throughput(base, "GET", f"/api/v1/solves/{sid}", args.seconds, args.concurrency)
+        )
     finally:
         for p in procs:
             p.terminate()
@@ -187,18 +216,30 @@ def main() -> int:
 
             shutil.rmtree(tmp, ignore_errors=True)
 
-    print(f"machine: {os.cpu_count()} cores; one uvicorn process, one worker; result body {size_kb:.0f} KiB "
-          f"(num_nodes 100)")
-    print(f"cache hit POST /solves     p50 {pct(post_ms, 50):6.2f} ms  p99 {pct(post_ms, 99):6.2f} ms  "
-          f"({args.requests} sequential)   {post_rps:7.0f} req/s ({args.concurrency} concurrent, {post_err} errors)")
-    print(f"cache hit GET /solves/{{id}} p50 {pct(get_ms, 50):6.2f} ms  p99 {pct(get_ms, 99):6.2f} ms  "
-          f"({args.requests} sequential)   {get_rps:7.0f} req/s ({args.concurrency} concurrent, {get_err} errors)")
+    print(
+        f"machine: {os.cpu_count()} cores; one uvicorn process, one worker; result body {size_kb:.0f} KiB "
+        f"(num_nodes 100)"
+    )
+    print(
+        f"cache hit POST /solves     p50 {pct(post_ms, 50):6.2f} ms  p99 {pct(post_ms, 99):6.2f} ms  "
+        f"({args.requests} sequential)   {post_rps:7.0f} req/s ({args.concurrency} concurrent, {post_err} errors)"
+    )
+    print(
+        f"cache hit GET /solves/{{id}} p50 {pct(get_ms, 50):6.2f} ms  p99 {pct(get_ms, 99):6.2f} ms  "
+        f"({args.requests} sequential)   {get_rps:7.0f} req/s ({args.concurrency} concurrent, {get_err} errors)"
+    )
     for fields, direct, via_api, inner in rows:
-        print(f"cold solve {fields}: direct {direct:.2f} s, through the API {via_api:.2f} s "
-              f"(+{100 * (via_api / direct - 1):.1f} %; the solver's own wall time in the worker {inner:.2f} s)")
+        print(
+            f"cold solve {fields}: direct {direct:.2f} s, through the API {via_api:.2f} s "
+            f"(+{100 * (via_api / direct - 1):.1f} %; the solver's own wall time in the worker {inner:.2f} s)"
+        )
     print(f"cold-solve API overhead: median {100 * statistics.median(ratios):.1f} %")
-    ok = pct(post_ms, 99) < 20 and pct(get_ms, 99) < 20 and min(post_rps, get_rps) >= 500 \
+    ok = (
+        pct(post_ms, 99) < 20
+        and pct(get_ms, 99) < 20
+        and min(post_rps, get_rps) >= 500
         and statistics.median(ratios) < 0.10
+    )
     print("targets (p99 < 20 ms, >= 500 req/s, overhead < 10 %):", "met" if ok else "NOT met")
     return 0
 
