@@ -14,6 +14,7 @@ from app.errors import Problem
 from app.figures import compare_figures
 from app.schemas import ComparePublic
 
+IDS_PATTERN = r"^[^,]*[^,\s][^,]*(,[^,]*[^,\s][^,]*){0,11}$"
 router = APIRouter(tags=["compare"])
 
 
@@ -27,7 +28,15 @@ router = APIRouter(tags=["compare"])
     responses={404: NOT_FOUND, 409: NOT_FINISHED, 422: INVALID, 503: UNAVAILABLE},
 )
 def compare(
-    ids: Annotated[str, Query(description="comma-separated solve ids", examples=["a1b2...,c3d4..."])],
+    ids: Annotated[
+        str,
+        Query(
+            # 1 to 12 comma-separated ids, each with something in it (the route also checks the count setting)
+            pattern=IDS_PATTERN,
+            description="comma-separated solve ids",
+            examples=["a1b2...,c3d4..."],
+        ),
+    ],
     conn: RedisDep,
     settings: SettingsDep,
 ) -> ComparePublic:
