@@ -8,16 +8,21 @@ from __future__ import annotations
 
 import os
 import subprocess
-import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-import redis
-from service.conftest import CACHE_DIR, REPO, ApiServer, RedisServer, _env, _stop, start_api
-
-from worker.serve import free_port
+from service.conftest import (
+    CACHE_DIR,
+    REPO,
+    ApiServer,
+    RedisServer,
+    _stop,
+    start_api,
+    start_redis_server,
+    start_worker,
+    stop_worker,
+)
 
 CHROMIUM = os.environ.get("STS_CHROMIUM", "/usr/bin/chromium")
 CHROMIUM_ARGS = [
@@ -31,7 +36,6 @@ CHROMIUM_ARGS = [
 ]
 ARTIFACTS = REPO / "tests" / "artifacts"
 NODES = 20  # the browser tests' node count; the worker prepares it at start
-WORKER_READY_S = 240
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -68,36 +72,16 @@ def screenshots() -> Path:
 
 @pytest.fixture(scope="session")
 def b_redis(b_artifacts: Path) -> Iterator[RedisServer]:
-    workdir = b_artifacts / "redis"
-    workdir.mkdir()
-    server = RedisServer(free_port(), workdir)
-    server.start()
+    server = start_redis_server(b_artifacts / "redis")
     yield server
     server.stop()
 
 
 @pytest.fixture(scope="session")
 def b_worker(b_redis: RedisServer, b_artifacts: Path) -> Iterator[subprocess.Popen]:
-    log = b_artifacts / "worker.log"
-    fh = open(log, "w")  # noqa: SIM115 - closed when the process ends
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "worker.cli", "worker", "--count", "2"],
-        cwd=REPO,
-        env=_env(b_redis.url, STS_PREPARE_NUM_NODES=str(NODES), STS_CACHE_DIR=CACHE_DIR),
-        stdout=fh,
-        stderr=subprocess.STDOUT,
-    )
-    from rq import Worker
-
-    conn = redis.Redis.from_url(b_redis.url)
-    deadline = time.monotonic() + WORKER_READY_S
-    while Worker.count(connection=conn) < 1:
-        if proc.poll() is not None or time.monotonic() > deadline:
-            _stop(proc)
-            raise AssertionError(f"the worker did not register:\n{log.read_text()}")
-        time.sleep(0.2)
+    proc = start_worker(b_redis.url, b_artifacts / "worker.log", NODES, count=2, STS_CACHE_DIR=CACHE_DIR)
     yield proc
-    _stop(proc, sig_first=2)
+    stop_worker(proc)
 
 
 @pytest.fixture(scope="session")

@@ -115,25 +115,30 @@ def artifacts(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="session")
 def redis_server(artifacts: Path) -> Iterator[RedisServer]:
-    workdir = artifacts / "redis-main"
-    workdir.mkdir()
-    server = RedisServer(free_port(), workdir)
-    server.start()
+    server = start_redis_server(artifacts / "redis-main")
     yield server
     server.stop()
 
 
-@pytest.fixture(scope="session")
-def worker_proc(redis_server: RedisServer, artifacts: Path) -> Iterator[subprocess.Popen]:
-    """One real RQ worker process (the `sts worker` entry point), prepared for TEST_NODES."""
-    log = artifacts / "worker.log"
-    fh = open(log, "w")  # noqa: SIM115
+def start_redis_server(workdir: Path) -> RedisServer:
+    """A throwaway redis-server on a free loopback port, keeping nothing on disk."""
+    workdir.mkdir(parents=True, exist_ok=True)
+    server = RedisServer(free_port(), workdir)
+    server.start()
+    return server
+
+
+def start_worker(redis_url: str, log: Path, nodes: int, count: int = 1, **env: str) -> subprocess.Popen:
+    """Real RQ worker processes (the `sts worker` entry point), prepared for `nodes`; returns once one registered."""
+    fh = open(log, "w")  # noqa: SIM115 - closed when the process ends
     proc = subprocess.Popen(
-        [sys.executable, "-m", "worker.cli", "worker", "--count", "1"],
-        cwd=REPO, env=_env(redis_server.url, STS_PREPARE_NUM_NODES=str(TEST_NODES)),
-        stdout=fh, stderr=subprocess.STDOUT,
+        [sys.executable, "-m", "worker.cli", "worker", "--count", str(count)],
+        cwd=REPO,
+        env=_env(redis_url, STS_PREPARE_NUM_NODES=str(nodes), **env),
+        stdout=fh,
+        stderr=subprocess.STDOUT,
     )
-    conn = redis.Redis.from_url(redis_server.url)
+    conn = redis.Redis.from_url(redis_url)
     from rq import Worker
 
     deadline = time.monotonic() + WORKER_READY_S
@@ -142,10 +147,21 @@ def worker_proc(redis_server: RedisServer, artifacts: Path) -> Iterator[subproce
             _stop(proc)
             raise AssertionError(f"the worker did not register:\n{log.read_text()}")
         time.sleep(0.2)
-    yield proc
+    return proc
+
+
+def stop_worker(proc: subprocess.Popen) -> None:
     _stop(proc, sig_first=2)  # SIGINT: RQ's warm shutdown
     if proc.poll() is None:
         proc.kill()
+
+
+@pytest.fixture(scope="session")
+def worker_proc(redis_server: RedisServer, artifacts: Path) -> Iterator[subprocess.Popen]:
+    """One real RQ worker process (the `sts worker` entry point), prepared for TEST_NODES."""
+    proc = start_worker(redis_server.url, artifacts / "worker.log", TEST_NODES)
+    yield proc
+    stop_worker(proc)
 
 
 @pytest.fixture(scope="session")

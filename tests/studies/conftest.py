@@ -6,17 +6,22 @@ Mirrors tests/service/conftest.py (its helpers are reused); every process starte
 from __future__ import annotations
 
 import subprocess
-import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import httpx
 import pytest
-import redis
 
-from tests.service.conftest import REPO, WORKER_READY_S, ApiServer, RedisServer, _env, _stop, start_api
-from worker.serve import free_port
+from tests.service.conftest import (
+    ApiServer,
+    RedisServer,
+    _stop,
+    start_api,
+    start_redis_server,
+    start_worker,
+    stop_worker,
+)
 
 STUDY_NODES = 50  # node count of the study tests (the worker prepares it at start; 2N = 100 for convergence)
 
@@ -28,38 +33,16 @@ def study_artifacts(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="session")
 def study_redis(study_artifacts: Path) -> Iterator[RedisServer]:
-    workdir = study_artifacts / "redis"
-    workdir.mkdir()
-    server = RedisServer(free_port(), workdir)
-    server.start()
+    server = start_redis_server(study_artifacts / "redis")
     yield server
     server.stop()
 
 
 @pytest.fixture(scope="session")
 def study_worker(study_redis: RedisServer, study_artifacts: Path) -> Iterator[subprocess.Popen]:
-    log = study_artifacts / "worker.log"
-    fh = open(log, "w")  # noqa: SIM115 - closed when the process ends
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "worker.cli", "worker", "--count", "1"],
-        cwd=REPO,
-        env=_env(study_redis.url, STS_PREPARE_NUM_NODES=str(STUDY_NODES)),
-        stdout=fh,
-        stderr=subprocess.STDOUT,
-    )
-    conn = redis.Redis.from_url(study_redis.url)
-    from rq import Worker
-
-    deadline = time.monotonic() + WORKER_READY_S
-    while Worker.count(connection=conn) < 1:
-        if proc.poll() is not None or time.monotonic() > deadline:
-            _stop(proc)
-            raise AssertionError(f"the worker did not register:\n{log.read_text()}")
-        time.sleep(0.2)
+    proc = start_worker(study_redis.url, study_artifacts / "worker.log", STUDY_NODES)
     yield proc
-    _stop(proc, sig_first=2)
-    if proc.poll() is None:
-        proc.kill()
+    stop_worker(proc)
 
 
 @pytest.fixture(scope="session")
