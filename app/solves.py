@@ -20,6 +20,7 @@ from rq.job import Job, JobStatus
 from rq.serializers import JSONSerializer
 
 from app.config import Settings
+from app.errors import Problem
 from app.schemas import ScenarioCreate
 from worker import store
 
@@ -198,3 +199,20 @@ def submit(
     ):  # the job vanished between the two looks (deleted by a resubmitter): it is queued again
         current = SolveState(sid, "queued")
     return current.status == "finished", current
+
+
+def finished_result_raw(conn: Redis, sid: str) -> bytes:
+    """The stored result of a finished solve; 404 for an unknown id, 409 while it is not finished."""
+    st = state(conn, sid)
+    if st is None:
+        raise Problem(404, "Unknown solve", f"no solve with id {sid}", slug="not-found")
+    if st.result_raw is None:
+        raise Problem(
+            409,
+            "Solve not finished",
+            f"solve {sid} is {st.status}",
+            slug="not-finished",
+            solve_status=st.status,
+            solve_id=sid,
+        )
+    return st.result_raw

@@ -56,19 +56,5 @@ def compare(
                 }
             ],
         )
-    results = []
-    for sid in wanted:
-        st = solves.state(conn, sid)
-        if st is None:
-            raise Problem(404, "Unknown solve", f"no solve with id {sid}", slug="not-found")
-        if st.result_raw is None:
-            raise Problem(
-                409,
-                "Solve not finished",
-                f"solve {sid} is {st.status}",
-                slug="not-finished",
-                solve_status=st.status,
-                solve_id=sid,
-            )
-        results.append(json.loads(st.result_raw))
+    results = [json.loads(solves.finished_result_raw(conn, sid)) for sid in wanted]
     return ComparePublic.model_validate(compare_figures(results))

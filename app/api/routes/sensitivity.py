@@ -28,12 +28,7 @@ OUTPUTS: tuple[str, ...] = get_args(Output)
 
 
 def _finished_scenario(conn: Any, sid: str) -> dict[str, Any]:
-    st = solves.state(conn, sid)
-    if st is None:
-        raise Problem(404, "Unknown solve", f"no solve with id {sid}", slug="not-found")
-    if st.result_raw is None:
-        raise Problem(409, "Solve not finished", f"solve {sid} is {st.status}", slug="not-finished")
-    scenario: dict[str, Any] = json.loads(st.result_raw)["scenario"]
+    scenario: dict[str, Any] = json.loads(solves.finished_result_raw(conn, sid))["scenario"]
     return scenario
 
 

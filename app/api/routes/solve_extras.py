@@ -38,18 +38,7 @@ def _result(conn: Any, sid: str) -> dict[str, Any]:
 
 
 def _result_raw(conn: Any, sid: str) -> bytes:
-    st = solves.state(conn, sid)
-    if st is None:
-        raise Problem(404, "Unknown solve", f"no solve with id {sid}", slug="not-found")
-    if st.result_raw is None:
-        raise Problem(
-            409,
-            "Solve not finished",
-            f"solve {sid} is {st.status}",
-            slug="not-finished",
-            solve_status=st.status,
-        )
-    return st.result_raw
+    return solves.finished_result_raw(conn, sid)
 
 
 def _text(text: str, media: str, filename: str) -> Response:
