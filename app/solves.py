@@ -3,6 +3,10 @@
 Deduplication: the job id is the scenario id, enqueued with RQ's `unique=True` (atomic in Redis: of many identical
 concurrent submissions exactly one creates the job, the others get DuplicateJobError and join it). A failed id is
 deleted and requeued under a short SET NX lock, so concurrent resubmissions of a failed id also make one job.
+
+A study point warm-started from a neighbour (`seed_id`) has its own id (`store.seeded_solve_id`) and waits for its
+seed through an RQ dependency (allowed to fail: the point then gets the full strategy). RQ refuses `unique=True`
+with dependencies, so such a job is created under the same kind of SET NX lock instead.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ from typing import Any
 from redis import Redis
 from rq import Queue, Retry
 from rq.exceptions import DuplicateJobError, NoSuchJobError
-from rq.job import Job, JobStatus
+from rq.job import Dependency, Job, JobStatus
 from rq.serializers import JSONSerializer
 
 from app.config import Settings
@@ -136,10 +140,56 @@ def state(conn: Redis, sid: str) -> SolveState | None:
     return SolveState(sid, "queued", progress=None)
 
 
-def _enqueue(queue: Queue, scenario: ScenarioCreate, sid: str, settings: Settings) -> Job:
+def _enqueue(
+    queue: Queue, scenario: ScenarioCreate, sid: str, settings: Settings, seed_id: str | None = None
+) -> Job:
+    if seed_id is not None:
+        return _enqueue_seeded(queue, scenario, sid, settings, seed_id)
+    return _enqueue_call(queue, scenario, sid, settings, unique=True)
+
+
+def _enqueue_seeded(
+    queue: Queue, scenario: ScenarioCreate, sid: str, settings: Settings, seed_id: str
+) -> Job:
+    conn = queue.connection
+    if not conn.set(store.enqueue_lock_key(sid), "1", nx=True, ex=10):
+        raise DuplicateJobError(f"job {sid} is being enqueued")
+    try:
+        if _fetch_job(conn, sid) is not None:
+            raise DuplicateJobError(f"job {sid} exists")
+        seed_ready = bool(conn.exists(store.seed_key(seed_id))) or _fetch_job(conn, seed_id) is None
+        return _enqueue_call(
+            queue,
+            scenario,
+            sid,
+            settings,
+            unique=False,
+            seed_id=seed_id,
+            depends_on=None if seed_ready else Dependency(jobs=[seed_id], allow_failure=True),
+        )
+    finally:
+        conn.delete(store.enqueue_lock_key(sid))
+
+
+def _enqueue_call(
+    queue: Queue,
+    scenario: ScenarioCreate,
+    sid: str,
+    settings: Settings,
+    unique: bool,
+    seed_id: str | None = None,
+    depends_on: Dependency | None = None,
+) -> Job:
+    kwargs: dict[str, Any] = {
+        "scenario": scenario.model_dump(mode="json"),
+        "time_limit_s": settings.solver_time_limit_s,
+    }
+    if seed_id is not None:
+        kwargs.update(seed_id=seed_id, solve_id=sid)
     return queue.enqueue_call(
         store.TASK,
-        kwargs={"scenario": scenario.model_dump(mode="json"), "time_limit_s": settings.solver_time_limit_s},
+        kwargs=kwargs,
+        depends_on=depends_on,
         timeout=settings.job_timeout_s,
         result_ttl=settings.job_result_ttl_s,
         failure_ttl=settings.job_failure_ttl_s,
@@ -149,7 +199,7 @@ def _enqueue(queue: Queue, scenario: ScenarioCreate, sid: str, settings: Setting
         # The label as a JSON string literal: control characters escaped, so it cannot forge lines in worker logs.
         description=f"solve {sid[:12]} {json.dumps(scenario.label) if scenario.label else ''}".strip(),
         job_id=sid,
-        unique=True,
+        unique=unique,
     )
 
 
@@ -158,11 +208,15 @@ def submit(
     scenario: ScenarioCreate,
     settings: Settings,
     on_miss: Callable[[], None] | None = None,
+    seed_id: str | None = None,
 ) -> tuple[bool, SolveState]:
     """(cache_hit, state). Enqueues at most one job per id, however many submit at once.
 
-    `on_miss` is called on a cache miss before anything is enqueued (the rate limit: it may raise)."""
-    sid = scenario.scenario_id()
+    `on_miss` is called on a cache miss before anything is enqueued (the rate limit: it may raise). With
+    `seed_id` the solve starts from that finished (or still running) solve's optimum, under its own id."""
+    sid = (
+        scenario.scenario_id() if seed_id is None else store.seeded_solve_id(scenario.scenario_id(), seed_id)
+    )
     raw, progress = store.read_result_and_progress(conn, sid)
     if raw is not None:
         return True, SolveState(sid, "finished", progress=progress, result_raw=raw)
@@ -172,7 +226,7 @@ def submit(
     try:
         if store.read_failure(conn, sid) is not None and _fetch_job(conn, sid) is None:
             store.clear_attempt(conn, sid)  # an old failure whose job record expired: start afresh
-        _enqueue(queue, scenario, sid, settings)
+        _enqueue(queue, scenario, sid, settings, seed_id)
         return False, SolveState(sid, "queued")
     except DuplicateJobError:
         pass
@@ -188,7 +242,7 @@ def submit(
                         job.delete()
                     store.clear_attempt(conn, sid)
                     try:
-                        _enqueue(queue, scenario, sid, settings)
+                        _enqueue(queue, scenario, sid, settings, seed_id)
                     except DuplicateJobError:
                         pass
             finally:

@@ -6,9 +6,13 @@ its id is sha256 over the canonical definition (base scenario with the swept fie
 values, model version, solver settings), so the same study always gets the same id. Per-point summaries of finished
 points are cached in the hash `sts:study:{id}:summary` (solve id -> JSON), results never change under their id.
 
-Warm start hook: `nearest_finished()` chooses, for a point, the finished point nearest in swept-field distance
-(each field scaled by its allowed range). `submit_point()` receives it as `seed_id` and does not pass it on yet:
-the worker task's `seed_id` argument and `app.solves.submit(..., seed_id=...)` are the two ends still to connect.
+Warm starts (`warm_start`, on by default): the point at the middle of the sweep (the anchor) gets the full
+strategy under its plain scenario id, shared with POST /solves; every other point is warm-started from its
+neighbour one step nearer the anchor (along the second swept field first, then the first), waits for it through an
+RQ dependency, and is cached under an id naming that seed (`store.seeded_solve_id`). The seed of each point is a
+function of the study alone, not of what happened to be finished, so a study always gives the same answers; and a
+plain scenario id keeps meaning the full strategy's answer (a seeded optimum can lie in another basin). Points are
+submitted parents first.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from app.config import Settings
 from app.errors import Problem
 from app.schemas import ScenarioCreate
 from app.study_schemas import STUDY_MAX_POINTS, StudyCreate
-from solver.scenario import LABEL_MAX_CHARS, RANGES
+from solver.scenario import LABEL_MAX_CHARS
 from solver.version import MODEL_VERSION, SOLVER_SETTINGS
 from worker import store
 
@@ -94,6 +98,8 @@ class Plan:
     sweep: list[dict[str, Any]]
     points: list[dict[str, Any]]  # {index, values: {field: v}}
     scenarios: list[ScenarioCreate]
+    warm_start: bool
+    parents: list[int | None]  # each point's seed (see seed_parents)
 
 
 def _point_label(label: str | None, values: dict[str, Any]) -> str:
@@ -170,13 +176,17 @@ def plan(body: StudyCreate) -> Plan:
     for f in swept:
         base_canon[f] = None  # the base's own value of a swept field does not matter
     sweep = [{"field": f, "values": vals} for f, vals in axes]
-    payload = json.dumps(
-        {"base": base_canon, "sweep": sweep, "model_version": MODEL_VERSION, "solver": SOLVER_SETTINGS},
-        sort_keys=True,
-        separators=(",", ":"),
-    )
-    sid = hashlib.sha256(payload.encode()).hexdigest()
-    return Plan(sid, label, base_canon, sweep, points, scenarios)
+    definition: dict[str, Any] = {
+        "base": base_canon,
+        "sweep": sweep,
+        "model_version": MODEL_VERSION,
+        "solver": SOLVER_SETTINGS,
+    }
+    if body.warm_start:  # only then: a study without warm starts keeps the id it had before they existed
+        definition["warm_start"] = True
+    sid = hashlib.sha256(json.dumps(definition, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+    parents = seed_parents([len(vals) for _, vals in axes])
+    return Plan(sid, label, base_canon, sweep, points, scenarios, body.warm_start, parents)
 
 
 def _jsonable(v: Any) -> bool:
@@ -187,27 +197,40 @@ def _jsonable(v: Any) -> bool:
         return False
 
 
-# --- warm start: the nearest finished neighbour -----------------------------------------------------------------
-def distance(a: dict[str, float], b: dict[str, float]) -> float:
-    """Swept-field distance, each field scaled by its allowed range (so two fields weigh alike)."""
-    total = 0.0
-    for f, va in a.items():
-        lo, hi, _, _ = RANGES[f]
-        total += ((va - b[f]) / (hi - lo)) ** 2
-    return total**0.5
+# --- warm start: each point's seed, from the study's shape alone ----------------------------------------------
+def seed_parents(shape: list[int]) -> list[int | None]:
+    """For each point (row-major over the axes, as itertools.product), the index of its seed; None for the anchor.
+
+    The anchor is the middle of every axis (the lower middle for an even count); a point steps one value toward
+    it along the last axis that differs, so chains run outward from the anchor and finish in parallel."""
+    centre = [(n - 1) // 2 for n in shape]
+    strides = [1] * len(shape)
+    for a in range(len(shape) - 2, -1, -1):
+        strides[a] = strides[a + 1] * shape[a + 1]
+    parents: list[int | None] = []
+    for idx in itertools.product(*(range(n) for n in shape)):
+        parent: int | None = None
+        for a in range(len(shape) - 1, -1, -1):
+            if idx[a] != centre[a]:
+                step = 1 if idx[a] < centre[a] else -1
+                moved = list(idx)
+                moved[a] += step
+                parent = sum(i * st for i, st in zip(moved, strides, strict=True))
+                break
+        parents.append(parent)
+    return parents
 
 
-def nearest_finished(points: list[dict[str, Any]], index: int, finished: set[str]) -> str | None:
-    """The solve id of the finished point nearest to points[index] (not itself), or None."""
-    me = points[index]
-    best: tuple[float, int] | None = None
-    for p in points:
-        if p["index"] == index or p["solve_id"] not in finished or p["solve_id"] == me["solve_id"]:
-            continue
-        d = (distance(me["values"], p["values"]), p["index"])
-        if best is None or d < best:
-            best = d
-    return None if best is None else points[best[1]]["solve_id"]
+def submission_order(parents: list[int | None]) -> list[int]:
+    """Point indices with every seed before the points that start from it (by steps from the anchor)."""
+
+    def depth(i: int) -> int:
+        d = 0
+        while (p := parents[i]) is not None:
+            i, d = p, d + 1
+        return d
+
+    return sorted(range(len(parents)), key=lambda i: (depth(i), i))
 
 
 def submit_point(
@@ -219,8 +242,8 @@ def submit_point(
 ) -> tuple[bool, solves.SolveState]:
     """Submit one point as an ordinary solve (POST /solves' code path, its rate limit as `on_miss`).
 
-    `seed_id` is the warm-start hook: not passed on yet (see the module docstring)."""
-    return solves.submit(conn, scenario, settings, on_miss=on_miss)
+    With `seed_id` it starts from that solve's optimum, under its own id (see the module docstring)."""
+    return solves.submit(conn, scenario, settings, on_miss=on_miss, seed_id=seed_id)
 
 
 # --- storage and state ------------------------------------------------------------------------------------------
@@ -229,25 +252,29 @@ def create(
 ) -> dict[str, Any]:
     """Store the study (first definition wins; the same study again keeps its record) and submit every point."""
     p = plan(body)
+    parents: list[int | None] = p.parents if p.warm_start else [None] * len(p.points)
+    ids = [""] * len(parents)
+    for i in submission_order(parents):  # a seeded id names its seed's id: resolve them anchor-outward
+        parent = parents[i]
+        own = p.scenarios[i].scenario_id()
+        ids[i] = own if parent is None else store.seeded_solve_id(own, ids[parent])
     record: dict[str, Any] = {
         "id": p.id,
         "label": p.label,
         "base": p.base,
         "sweep": p.sweep,
+        "warm_start": p.warm_start,
         "points": [
-            {**pt, "solve_id": sc.scenario_id(), "seed_id": None}
-            for pt, sc in zip(p.points, p.scenarios, strict=True)
+            {**pt, "solve_id": ids[i], "seed_id": None if (parent := parents[i]) is None else ids[parent]}
+            for i, pt in enumerate(p.points)
         ],
         "created_s": time.time(),
     }
     conn.set(study_key(p.id), store.dumps(record), nx=True)
     stored = load(conn, p.id) or record
-    finished: set[str] = set()
-    for pt, sc in zip(stored["points"], p.scenarios, strict=True):
-        seed = nearest_finished(stored["points"], pt["index"], finished)
-        hit, st = submit_point(conn, sc, settings, seed_id=seed, on_miss=on_miss)
-        if st.status == "finished":
-            finished.add(st.id)
+    for i in submission_order(parents):
+        pt = stored["points"][i]
+        submit_point(conn, p.scenarios[i], settings, seed_id=pt.get("seed_id"), on_miss=on_miss)
     return stored
 
 
@@ -256,13 +283,15 @@ def load(conn: Redis, study_id: str) -> dict[str, Any] | None:
     return None if raw is None else cast("dict[str, Any]", json.loads(raw))
 
 
-def point_summary(result: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
+def point_summary(result: dict[str, Any], values: dict[str, Any], solve_id: str) -> dict[str, Any]:
     peaks = result["peaks"]
     seat_off = result["phases"]["seat_off"]
     solver = result.get("solver", {})
+    warm = result.get("warm_start")
     return {
         "values": values,
-        "solve_id": result["scenario_id"],
+        "solve_id": solve_id,
+        "warm_started": None if warm is None else bool(warm["used"]),
         "peak_torque_Nm": {j: peaks["joints"][j]["peak_abs_torque_Nm"] for j in result["joints"]},
         "peak_torque_Nm_per_kg": {
             j: peaks["joints"][j]["peak_abs_torque_Nm_per_kg"] for j in result["joints"]
@@ -316,7 +345,7 @@ def state(conn: Redis, study_id: str) -> dict[str, Any] | None:
                 out["status"] = st.status
                 out["error"] = st.error
                 if st.status == "finished" and st.result_raw is not None:
-                    s = point_summary(json.loads(st.result_raw), pt["values"])
+                    s = point_summary(json.loads(st.result_raw), pt["values"], sid)
                     summaries.append(s)
                     new[sid] = store.dumps(s)
                     n_fin += 1

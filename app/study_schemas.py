@@ -105,6 +105,12 @@ class StudyCreate(BaseModel):
     label: str | None = Field(
         None, max_length=LABEL_MAX_CHARS, description="a name for the study (not in its id)"
     )
+    warm_start: bool = Field(
+        True,
+        description="start each point from its neighbour's optimum, chained outward from the middle point "
+        "(which gets the full strategy); seeded points are cached under ids naming their seed. false: every "
+        "point is an independent solve under its plain scenario id",
+    )
 
     @model_validator(mode="after")
     def _distinct(self) -> StudyCreate:
@@ -125,7 +131,9 @@ class StudyPointPublic(BaseModel):
     status: PointStatus
     error: SolveErrorPublic | None = None
     seed_id: str | None = Field(
-        None, description="the finished neighbour it was warm-started from (none yet)"
+        None,
+        description="the neighbouring point's solve it starts from (null: the full strategy, under the plain "
+        "scenario id)",
     )
 
 
@@ -139,6 +147,10 @@ class StudyProgressPublic(BaseModel):
 class StudySummaryPointPublic(BaseModel):
     values: dict[str, float]
     solve_id: str
+    warm_started: bool | None = Field(
+        None,
+        description="null: not seeded; true: the warm start converged; false: it fell back to the full strategy",
+    )
     peak_torque_Nm: dict[str, float] = Field(description="per joint, peak |torque|")
     peak_torque_Nm_per_kg: dict[str, float]
     peak_grf_N: float = Field(description="peak vertical ground reaction force")

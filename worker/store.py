@@ -5,15 +5,18 @@ This module imports nothing but redis and the standard library, so the web proce
 | key                     | holds                                               | lifetime                       |
 |-------------------------|-----------------------------------------------------|--------------------------------|
 | `sts:result:{id}`       | the finished result JSON (Solution.to_dict())       | no TTL by default (the cache)  |
+| `sts:seed:{id}`         | a finished solve's optimum (primal, dual): a study seed   | as the result                  |
 | `sts:failure:{id}`      | {kind, message, solver_status} of a failed solve     | failure TTL; cleared on resubmit |
 | `sts:progress:{id}`     | the latest IPOPT progress {iteration, objective, ...}| progress TTL                   |
 | `sts:runs`              | hash id -> number of solves started (observability)  | no TTL                         |
+| `sts:enqueue:{id}`      | a short lock while a seeded study point's job is created | seconds                    |
 | `sts:resubmit:{id}`     | a short lock while a failed id is deleted and requeued | seconds                      |
 | RQ's own keys           | queue `rq:queue:{QUEUE_NAME}`, job `rq:job:{id}`     | RQ's result/failure TTLs       |
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 from typing import Any, cast
 from urllib.parse import quote, urlsplit, urlunsplit
@@ -54,6 +57,18 @@ def result_key(scenario_id: str) -> str:
     return f"{PREFIX}:result:{scenario_id}"
 
 
+def seed_key(solve_id: str) -> str:
+    return f"{PREFIX}:seed:{solve_id}"
+
+
+def seeded_solve_id(scenario_id: str, seed_id: str) -> str:
+    """The id of `scenario_id` solved warm-started from the finished solve `seed_id`.
+
+    A seeded optimum can lie in another basin than the full strategy's, so it is cached under an id naming its
+    seed: the plain scenario id always means the full strategy's answer."""
+    return hashlib.sha256(f"{scenario_id}:seeded-from:{seed_id}".encode()).hexdigest()
+
+
 def sensitivity_key(scenario_id: str) -> str:
     return f"{PREFIX}:sensitivity:{scenario_id}"
 
@@ -70,6 +85,10 @@ def progress_key(scenario_id: str) -> str:
     return f"{PREFIX}:progress:{scenario_id}"
 
 
+def enqueue_lock_key(solve_id: str) -> str:
+    return f"{PREFIX}:enqueue:{solve_id}"
+
+
 def resubmit_lock_key(scenario_id: str) -> str:
     return f"{PREFIX}:resubmit:{scenario_id}"
 
@@ -84,6 +103,15 @@ def write_result(conn: Redis, scenario_id: str, result_json: str, ttl_s: int | N
     pipe.set(result_key(scenario_id), result_json, ex=ttl_s or None)
     pipe.delete(failure_key(scenario_id))
     pipe.execute()
+
+
+def write_seed(conn: Redis, solve_id: str, seed_json: str, ttl_s: int | None = None) -> None:
+    conn.set(seed_key(solve_id), seed_json, ex=ttl_s or None)
+
+
+def read_seed(conn: Redis, solve_id: str) -> dict[str, Any] | None:
+    raw = conn.get(seed_key(solve_id))
+    return None if raw is None else json.loads(raw)
 
 
 def read_result_and_progress(conn: Redis, scenario_id: str) -> tuple[bytes | None, dict[str, Any] | None]:

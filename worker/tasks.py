@@ -1,16 +1,20 @@
 """The RQ task: solve one scenario and store the result under its cache key.
 
-Enqueued by the API by its dotted name (worker.store.TASK) with JSON arguments only.
+Enqueued by the API by its dotted name (worker.store.TASK) with JSON arguments only. Every finished solve also
+stores its optimum (primal and dual, `sts:seed:{id}`) so that a study's neighbouring point can start from it; a
+point given `seed_id` is stored under `store.seeded_solve_id(scenario id, seed_id)`, never under the plain
+scenario id.
 """
 
 from __future__ import annotations
 
 import logging
+from dataclasses import asdict
 from typing import Any
 
 from rq import get_current_job
 
-from solver.api import solve
+from solver.api import WarmSeed, solve
 from solver.exceptions import SolveFailed
 from solver.scenario import Scenario
 from worker import store
@@ -41,8 +45,39 @@ def effective_time_limit_s(
     return limit
 
 
-def run_solve(scenario: dict[str, Any], time_limit_s: float | None = None) -> dict[str, Any]:
-    """Solve `scenario` (a Scenario as JSON); the result goes to sts:result:{id}, the RQ return value is small."""
+def _load_seed(conn: Any, seed_id: str | None) -> tuple[WarmSeed | None, dict[str, Any] | None]:
+    """The seed's optimum and the result's `warm_start` block (None without a seed)."""
+    if seed_id is None:
+        return None, None
+    data = store.read_seed(conn, seed_id)
+    if data is None:
+        # The seed solve failed (or its optimum expired): this point gets the full strategy, and says so.
+        return None, {"seed_id": seed_id, "used": False, "reason": "the seed solve has no stored optimum"}
+    return WarmSeed(**data), {"seed_id": seed_id, "used": False, "reason": None}
+
+
+class _CountingProgress:
+    """Forwards the solver's per-iteration reports and counts them."""
+
+    def __init__(self, forward: ProgressWriter) -> None:
+        self.forward = forward
+        self.calls = 0
+
+    def __call__(self, report: dict[str, Any]) -> None:
+        self.calls += 1
+        self.forward(report)
+
+
+def run_solve(
+    scenario: dict[str, Any],
+    time_limit_s: float | None = None,
+    seed_id: str | None = None,
+    solve_id: str | None = None,
+) -> dict[str, Any]:
+    """Solve `scenario` (a Scenario as JSON); the result goes to sts:result:{id}, the RQ return value is small.
+
+    With `seed_id` (a finished neighbour's solve id) the solve starts from that optimum and is stored under
+    `solve_id`, which must be `store.seeded_solve_id(scenario id, seed_id)`."""
     settings = WorkerSettings()
     job = get_current_job()
     if job is None:  # called directly (tests, scripts): use a connection of our own
@@ -54,14 +89,18 @@ def run_solve(scenario: dict[str, Any], time_limit_s: float | None = None) -> di
         conn = job.connection
         job_timeout = job.timeout
     sc = Scenario.model_validate(scenario)
-    sid = sc.scenario_id()
+    sid = sc.scenario_id() if seed_id is None else store.seeded_solve_id(sc.scenario_id(), seed_id)
+    if solve_id is not None and solve_id != sid:
+        raise ValueError(f"solve_id {solve_id} is not the id of this scenario seeded from {seed_id}")
     if job is not None and job.id != sid:
         log.warning("job id %s differs from the scenario id %s (model version changed?)", job.id, sid)
     store.count_run(conn, sid)
     limit = effective_time_limit_s(time_limit_s, settings, job_timeout)
     progress = ProgressWriter(conn, sid, settings.progress_interval_s, settings.progress_ttl_s)
+    seed, warm_start = _load_seed(conn, seed_id)
+    counted = _CountingProgress(progress)
     try:
-        solution = solve(sc, progress=progress, time_limit_s=limit)
+        solution = solve(sc, progress=counted, time_limit_s=limit, seed=seed)
     except SolveFailed as exc:
         if job is not None:
             job.retries_left = 0  # a solver failure is the scenario's answer: final, never retried by RQ
@@ -70,5 +109,17 @@ def run_solve(scenario: dict[str, Any], time_limit_s: float | None = None) -> di
         raise SolveJobFailed(f"{exc.kind}: {exc.message} (solver status {exc.solver_status})") from None
     progress.flush()
     result = solution.to_dict()
+    result["solve_id"] = sid
+    # Every IPOPT iteration of this solve (all starts and stages, an abandoned warm start too): what a study's
+    # warm starts are measured by.
+    result["solver"]["iterations_total"] = counted.calls
+    if warm_start is not None:
+        # The seeded attempt is abandoned for the full strategy when it does not converge within its budget.
+        warm_start["used"] = result["solver"]["strategy"]["chosen_start"] == "neighbour"
+        if seed is not None and not warm_start["used"]:
+            warm_start["reason"] = "the warm start did not converge within its budget; the full strategy ran"
+    result["warm_start"] = warm_start
+    # The optimum first: a result visible to a study means its neighbours may already start from it.
+    store.write_seed(conn, sid, store.dumps(asdict(WarmSeed.of(solution.raw))), settings.result_ttl_s)
     store.write_result(conn, sid, store.dumps(result), settings.result_ttl_s)
     return {"scenario_id": sid, "status": result["solver"]["status"], "result_key": store.result_key(sid)}

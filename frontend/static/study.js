@@ -66,6 +66,11 @@ function renderStudy(study) {
   $("points").replaceChildren(...study.points.map((pt) => {
     const values = Object.entries(pt.values).map(([k, v]) => `${k} = ${fmtG(v)}`).join(", ");
     const item = el("li", {}, el("a", { href: `${API}/solves/${pt.solve_id}`, text: values }), ` — ${pt.status}`);
+    if (pt.seed_id) {
+      const seed = study.points.find((other) => other.solve_id === pt.seed_id);
+      const from = seed ? Object.values(seed.values).map(fmtG).join(", ") : "a neighbour";
+      item.append(el("span", { class: "hint", text: ` (starts from ${from})` }));
+    }
     if (pt.error) item.append(el("span", { class: "error", text: ` (${pt.error.message})` }));
     return item;
   }));
@@ -114,6 +119,7 @@ async function submit(event) {
   if (nodes !== "" && f.name !== "num_nodes") body.base.num_nodes = Number(nodes);
   const label = $("study-label").value;
   if (label) body.label = label;
+  body.warm_start = $("warm-start").checked;
   $("run").disabled = true;
   const r = await apiJson(`${API}/studies`, {
     method: "POST",

@@ -23,6 +23,9 @@ def test_a_seat_height_study_from_the_page(page, app_server, screenshots):
     assert HTML_LABEL in page.inner_text("#progress-text")
     assert "3 of 3 points finished" in page.inner_text("#progress-text")
     assert page.locator("#points li").count() == 3
+    assert page.is_checked("#warm-start")  # on by default: the ends start from the middle point
+    items = page.locator("#points li").all_inner_texts()
+    assert "starts from 100" in items[0] and "starts from 100" in items[2] and "starts from" not in items[1]
     traces = page.eval_on_selector("[data-figure='peak_grf']", "gd => gd.data.map(t => t.x.length)")
     assert traces == [3]
     assert page.locator("[data-figure='peak_torque_Nm'] .scatterlayer .trace").count() == 6

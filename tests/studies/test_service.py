@@ -85,9 +85,54 @@ def test_the_study_has_plotly_figures_with_escaped_labels(seat_study):
 
 
 def test_study_points_are_ordinary_cached_solves(seat_study, sclient: httpx.Client):
-    point = seat_study["points"][2]
+    point = seat_study["points"][2]  # the middle point anchors the warm starts: the full strategy, plain id
+    assert point["seed_id"] is None
     r = sclient.post("/api/v1/solves", json={"num_nodes": STUDY_NODES, "seat_height_pct": 100})
     assert r.status_code == 200 and r.json()["id"] == point["solve_id"]  # a cache hit
+
+
+def _iterations(study: dict, field: str, client: httpx.Client) -> dict[float, int]:
+    out = {}
+    for pt in study["points"]:
+        res = client.get(f"/api/v1/solves/{pt['solve_id']}").json()["result"]
+        out[pt["values"][field]] = res["solver"]["iterations_total"]
+    return out
+
+
+def test_points_start_from_their_neighbour_under_ids_naming_it(seat_study, sclient: httpx.Client):
+    pts = seat_study["points"]
+    for i, seed in ((0, 1), (1, 2), (3, 2), (4, 3)):  # chains outward from the middle
+        assert pts[i]["seed_id"] == pts[seed]["solve_id"], pts
+        body = sclient.get(f"/api/v1/solves/{pts[i]['solve_id']}").json()
+        res = body["result"]
+        assert res["solve_id"] == body["id"] == pts[i]["solve_id"]
+        assert res["warm_start"]["seed_id"] == pts[seed]["solve_id"]
+        # cached under an id naming the seed: the plain scenario id keeps meaning the full strategy's answer
+        assert res["scenario_id"] != pts[i]["solve_id"]
+        assert sclient.get(f"/api/v1/solves/{res['scenario_id']}").status_code == 404
+    used = [s["warm_started"] for s in seat_study["summary"]["points"]]
+    assert used.count(None) == 1, used  # only the anchor was not seeded
+
+
+def test_warm_starts_cut_iterations_against_the_same_study_without_them(sclient: httpx.Client):
+    durations = [1.3, 1.8, 2.3]
+    body = {"base": {"num_nodes": STUDY_NODES}, "sweep": [{"field": "duration_s", "values": durations}]}
+    out = {}
+    for warm in (False, True):
+        r = sclient.post("/api/v1/studies", json={**body, "warm_start": warm})
+        assert r.status_code in (200, 202), r.text
+        out[warm] = wait_study(sclient, r.json()["id"])
+        assert out[warm]["status"] == "finished", out[warm]["points"]
+    cold, warm_study = out[False], out[True]
+    assert all(p["seed_id"] is None for p in cold["points"])
+    assert cold["points"][1]["solve_id"] == warm_study["points"][1]["solve_id"]  # the anchor is shared
+    warm_it = _iterations(warm_study, "duration_s", sclient)
+    cold_it = _iterations(cold, "duration_s", sclient)
+    print("IPOPT iterations per duration, warm-started:", warm_it, "independent:", cold_it)
+    seeded = [1.3, 2.3]
+    # all iterations count, an abandoned warm start's too; measured 33 against about 500
+    assert sum(warm_it[d] for d in seeded) < 0.5 * sum(cold_it[d] for d in seeded), (warm_it, cold_it)
+    assert all(s["warm_started"] for s in warm_study["summary"]["points"] if s["values"]["duration_s"] != 1.8)
 
 
 def test_unknown_study_is_404_and_invalid_studies_are_422(sclient: httpx.Client):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 
 import pytest
@@ -10,6 +12,7 @@ from app import actuators, opensim, studies
 from app.errors import Problem
 from app.study_schemas import STUDY_MAX_POINTS, StudyCreate, SweepField
 from solver.scenario import RANGES
+from solver.version import MODEL_VERSION, SOLVER_SETTINGS
 from tests.studies.opensim_reader import read_storage
 
 
@@ -178,12 +181,37 @@ def test_the_cap():
     assert len(ok.points) == STUDY_MAX_POINTS
 
 
-def test_nearest_finished_neighbour_in_scaled_swept_distance():
-    pts = [
-        {"index": i, "values": {"seat_height_pct": v, "duration_s": d}, "solve_id": f"s{i}"}
-        for i, (v, d) in enumerate([(70, 1.0), (85, 1.0), (130, 1.0), (70, 4.0)])
-    ]
-    assert studies.nearest_finished(pts, 0, set()) is None
-    assert studies.nearest_finished(pts, 0, {"s1", "s2", "s3"}) == "s1"
-    assert studies.nearest_finished(pts, 0, {"s2", "s3"}) == "s2"  # 60/75 = 0.8 < 3/3.2
-    assert studies.nearest_finished(pts, 0, {"s0"}) is None
+def test_seeds_chain_outward_from_the_middle_point():
+    # one axis of 5: the middle (index 2) is the anchor; 1 <- 2, 0 <- 1, 3 <- 2, 4 <- 3
+    assert studies.seed_parents([5]) == [1, 2, None, 2, 3]
+    assert studies.seed_parents([4]) == [1, None, 1, 2]  # the lower middle for an even count
+    assert studies.seed_parents([1]) == [None]
+    # 3 x 3, row-major: the centre (4) anchors its row (3, 5); every other point steps along the second axis
+    assert studies.seed_parents([3, 3]) == [1, 4, 1, 4, None, 4, 7, 4, 7]
+    for shape in ([5], [4], [3, 3], [2, 5], [7, 1]):
+        parents = studies.seed_parents(shape)
+        order = studies.submission_order(parents)
+        assert sorted(order) == list(range(len(parents)))
+        seen: set[int] = set()
+        for i in order:  # every seed is submitted before the points that start from it
+            assert parents[i] is None or parents[i] in seen
+            seen.add(i)
+        assert sum(p is None for p in parents) == 1
+
+
+def test_seeded_points_get_ids_naming_their_seed_and_the_anchor_its_plain_id():
+    body = {"base": {"num_nodes": 50}, "sweep": [{"field": "seat_height_pct", "values": [70, 85, 100]}]}
+    warm = _plan(body)
+    cold = _plan({**body, "warm_start": False})
+    assert warm.id != cold.id and warm.parents == [1, None, 1]
+    # without warm starts the study id is the one it had before they existed (no warm_start key in it)
+    assert cold.id == _plan_id_without_warm_start_key(cold)
+
+
+def _plan_id_without_warm_start_key(p: studies.Plan) -> str:
+    payload = json.dumps(
+        {"base": p.base, "sweep": p.sweep, "model_version": MODEL_VERSION, "solver": SOLVER_SETTINGS},
+        sort_keys=True,
+        separators=(",", ":"),
+    )
+    return hashlib.sha256(payload.encode()).hexdigest()
