@@ -250,22 +250,26 @@ def solve_raw(
 
     Seeding every fine grid from the same coarse optimum keeps the answer in one basin of the seat-off
     ripple, so results at 100 and 200 nodes belong together (grid convergence) and the fine solve is short.
-    With `seed` (a neighbouring scenario's optimum), one warm-started solve from it is tried first; if it does
-    not converge, the full strategy runs. A seeded answer may lie in another basin than the unseeded one.
+    With `seed` (a neighbouring scenario's optimum), a warm-started solve from it on the coarse grid replaces the
+    multi-start there, and the refinement runs as usual; if it does not converge within its budget, the full
+    strategy runs. A seeded answer may lie in another basin than the unseeded one.
     """
     t_start = time.perf_counter()
     deadline = t_start + time_limit_s
     n = scenario_obj.num_nodes
     if progress is not None:
         progress = _monotone(progress)
-    if seed is not None:
-        seeded = _from_seed(scenario_obj, seed, progress, deadline)
-        if seeded is not None:
-            seeded.wall_s = time.perf_counter() - t_start
-            return seeded
+    coarse_scenario = scenario_obj if n <= COARSE_NODES else scenario_obj.with_changes(num_nodes=COARSE_NODES)
+    # Seeding the coarse grid, not the target one: a warm start that does not carry over then costs only cheap
+    # coarse iterations (at 100 nodes a failing one ran at 40 ms an iteration), and the seeded basin still goes
+    # through the refinement. Measured over four sweeps (bench/study_warm.py): 23 s against 40 s when the target
+    # grid was seeded, and no seeded objective more than 1 % above the full strategy's (5.8 % before).
+    coarse = _from_seed(coarse_scenario, seed, progress, deadline) if seed is not None else None
+    if coarse is None:
+        coarse = _multistart(coarse_scenario, progress, deadline, starts)
     if n <= COARSE_NODES:
-        return _multistart(scenario_obj, progress, deadline, starts)
-    coarse = _multistart(scenario_obj.with_changes(num_nodes=COARSE_NODES), progress, deadline, starts)
+        coarse.wall_s = time.perf_counter() - t_start
+        return coarse
     history = list(coarse.starts)
     current = coarse
     levels = refinement_levels(n)

@@ -114,8 +114,9 @@ def run_solve(
     # warm starts are measured by.
     result["solver"]["iterations_total"] = counted.calls
     if warm_start is not None:
-        # The seeded attempt is abandoned for the full strategy when it does not converge within its budget.
-        warm_start["used"] = result["solver"]["strategy"]["chosen_start"] == "neighbour"
+        # The seeded attempt is abandoned for the full strategy when it does not converge within its budget;
+        # refined from the coarse grid, the chosen start is named "neighbour@<nodes>".
+        warm_start["used"] = result["solver"]["strategy"]["chosen_start"].split("@")[0] == "neighbour"
         if seed is not None and not warm_start["used"]:
             warm_start["reason"] = "the warm start did not converge within its budget; the full strategy ran"
     result["warm_start"] = warm_start

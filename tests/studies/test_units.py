@@ -215,3 +215,20 @@ def _plan_id_without_warm_start_key(p: studies.Plan) -> str:
         separators=(",", ":"),
     )
     return hashlib.sha256(payload.encode()).hexdigest()
+
+
+@pytest.mark.parametrize(
+    "text, why",
+    [
+        ("x\nversion=1\nnRows=1\nnColumns=2\ninDegrees=no\n0.0\t1.0\ntime\ta\n", "endheader"),
+        ("x\nversion=1\nnRows=1\nnColumns=2\ninDegrees=no\nDataType=Vec3\nendheader\ntime\ta\n0\t1\n", "Vec3"),
+        ("x\nversion=1\n0.0\t1.0\nendheader\ntime\ta\n0\t1\n", "missing end of header"),
+        ("x\nversion=1\nnRows=1\nnColumns=2\ninDegrees=no\nendheader\nt\ta\n0\t1\n", "first label"),
+        ("x\nversion=1\nnRows=2\nnColumns=2\ninDegrees=no\nendheader\ntime\ta\n0\t1\n0\t2\n", "strictly"),
+        ("x\nversion=1\nnRows=1\nnColumns=2\ninDegrees=no\nendheader\ntime\ta\n0\t1\t2\n", "cells"),
+    ],
+)
+def test_the_reader_rejects_what_opensims_parser_rejects(text: str, why: str):
+    with pytest.raises(AssertionError, match=why):
+        read_storage(text)
+    assert read_storage(" endheader ".join(["x\nversion=1\nnRows=1\nnColumns=2\ninDegrees=no\n", "\ntime\ta\n0\t1\n"]))
