@@ -20,7 +20,6 @@ import argparse
 import asyncio
 import multiprocessing
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -36,8 +35,8 @@ sys.path.insert(0, str(REPO))
 from redis import Redis  # noqa: E402
 
 from app.schemas import ScenarioCreate  # noqa: E402
+from bench.stack import service  # noqa: E402
 from worker import store  # noqa: E402
-from worker.serve import free_port, start_redis, wait_for_port  # noqa: E402
 
 HIT_SCENARIO: dict[str, Any] = {"duration_s": 1.8, "label": "cache-hit target"}
 P99_TARGET_MS = 50.0
@@ -194,69 +193,22 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--nodes", type=int, default=100, help="num_nodes of the burst's scenarios")
     args = ap.parse_args()
-    env = dict(os.environ, PYTHONUNBUFFERED="1", STS_RATE_LIMIT_PER_MIN="0")
-    env.setdefault("STS_CACHE_DIR", str(REPO / ".sts-cache"))
-    redis_proc, redis_url, tmp = start_redis()
-    env["STS_REDIS_URL"] = redis_url
+    env = {"PYTHONUNBUFFERED": "1", "STS_RATE_LIMIT_PER_MIN": "0", "STS_PREPARE_NUM_NODES": str(args.nodes)}
     logdir = Path(tempfile.mkdtemp(prefix="sts-load-"))
-    procs: list[subprocess.Popen] = []
-    try:
+    with service(args.workers, env=env, log_dir=logdir) as (base, redis_url):
         conn = Redis.from_url(redis_url)
-        for i in range(args.workers):
-            fh = open(logdir / f"worker-{i}.log", "w")  # noqa: SIM115
-            procs.append(
-                subprocess.Popen(
-                    [sys.executable, "-m", "worker.cli", "worker", "--count", "1"],
-                    cwd=REPO,
-                    env={**env, "STS_PREPARE_NUM_NODES": str(args.nodes)},
-                    stdout=fh,
-                    stderr=subprocess.STDOUT,
-                )
-            )
-        port = free_port()
-        fh = open(logdir / "api.log", "w")  # noqa: SIM115
-        api = subprocess.Popen(
-            [sys.executable, "-m", "uvicorn", "app.main:app", "--host", "127.0.0.1", "--port", str(port),
-             "--no-access-log"],
-            cwd=REPO, env=env, stdout=fh, stderr=subprocess.STDOUT,
-        )  # fmt: skip
-        procs.append(api)
-        assert wait_for_port("127.0.0.1", port, 30, api), "uvicorn did not start"
-        from rq import Worker
-
-        deadline = time.monotonic() + 300
-        while Worker.count(connection=conn) < args.workers:
-            assert time.monotonic() < deadline, "the workers did not register"
-            time.sleep(0.2)
-        report = run_load(
-            f"http://127.0.0.1:{port}", conn, distinct_scenarios(args.distinct, args.nodes), args.submissions
-        )
-        print(
-            f"machine: {os.cpu_count()} cores; one uvicorn process, {args.workers} workers; num_nodes {args.nodes}"
-        )
-        for line in report.lines():
-            print(line)
-        ok = report.one_solve_each and report.nothing_dropped and report.pct(0.99) < P99_TARGET_MS
-        print(
-            f"targets (one solve per distinct scenario, nothing dropped, cache-hit p99 < {P99_TARGET_MS:.0f} ms): "
-            f"{'met' if ok else 'NOT met'}"
-        )
-        return 0 if ok else 1
-    finally:
-        for p in procs:
-            if p.poll() is None:
-                p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-        redis_proc.terminate()
-        redis_proc.wait(timeout=10)
-        if tmp:
-            import shutil
-
-            shutil.rmtree(tmp, ignore_errors=True)
+        report = run_load(base, conn, distinct_scenarios(args.distinct, args.nodes), args.submissions)
+    print(
+        f"machine: {os.cpu_count()} cores; one uvicorn process, {args.workers} workers; num_nodes {args.nodes}"
+    )
+    for line in report.lines():
+        print(line)
+    ok = report.one_solve_each and report.nothing_dropped and report.pct(0.99) < P99_TARGET_MS
+    print(
+        f"targets (one solve per distinct scenario, nothing dropped, cache-hit p99 < {P99_TARGET_MS:.0f} ms): "
+        f"{'met' if ok else 'NOT met'}"
+    )
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":

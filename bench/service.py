@@ -19,7 +19,6 @@ import asyncio
 import json
 import os
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -29,7 +28,7 @@ import httpx
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from worker.serve import free_port, start_redis, wait_for_port  # noqa: E402
+from bench.stack import service  # noqa: E402
 
 COLD_SCENARIOS = [
     {"duration_s": 1.8},
@@ -121,51 +120,12 @@ def main() -> int:
         "--repeat", type=int, default=2, help="cold solves per scenario, direct and through the API"
     )
     args = ap.parse_args()
-    os.environ.setdefault("STS_CACHE_DIR", str(REPO / ".sts-cache"))
-
-    redis_proc, redis_url, tmp = start_redis()
-    env = dict(os.environ, STS_REDIS_URL=redis_url)
-    port = free_port()
-    procs = [
-        subprocess.Popen(
-            [sys.executable, "-m", "worker.cli", "worker", "--count", "1"],
-            cwd=REPO,
-            env=env,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        ),
-        subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "uvicorn",
-                "app.main:app",
-                "--host",
-                "127.0.0.1",
-                "--port",
-                str(port),
-                "--no-access-log",
-                "--log-level",
-                "warning",
-            ],
-            cwd=REPO,
-            env=env,
-        ),
-    ]
-    base = f"http://127.0.0.1:{port}"
-    try:
-        assert wait_for_port("127.0.0.1", port, 30, procs[1]), "uvicorn did not start"
+    with service(1) as (base, redis_url):
         from solver.api import prepare, solve
         from solver.scenario import Scenario
 
         prepare(100)
         with httpx.Client(base_url=base, timeout=30) as c:
-            deadline = time.monotonic() + 300
-            while c.get("/api/v1/health").json()["workers"]["live"] < 1:
-                assert time.monotonic() < deadline, "no worker"
-                time.sleep(0.2)
-            time.sleep(1.0)  # let the worker finish preparing
-
             # Cold solve: direct (solve + to_dict) vs through the API, same scenarios, interleaved, repeated with
             # fresh ids (a new label does not change the id, so the cache is flushed between the API runs).
             ratios = []
@@ -201,20 +161,6 @@ def main() -> int:
         get_rps, get_err = asyncio.run(
             throughput(base, "GET", f"/api/v1/solves/{sid}", args.seconds, args.concurrency)
         )
-    finally:
-        for p in procs:
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-        redis_proc.terminate()
-        redis_proc.wait(timeout=10)
-        if tmp:
-            import shutil
-
-            shutil.rmtree(tmp, ignore_errors=True)
 
     print(
         f"machine: {os.cpu_count()} cores; one uvicorn process, one worker; result body {size_kb:.0f} KiB "

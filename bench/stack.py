@@ -20,22 +20,37 @@ from worker.serve import free_port, start_redis, wait_for_port  # noqa: E402
 
 
 @contextmanager
-def service(workers: int = 1, ready_timeout_s: float = 300) -> Iterator[tuple[str, str]]:
-    """(API base URL, Redis URL) while the block runs; every process is stopped afterwards."""
+def service(
+    workers: int = 1,
+    env: dict[str, str] | None = None,
+    log_dir: Path | None = None,
+    ready_timeout_s: float = 300,
+) -> Iterator[tuple[str, str]]:
+    """(API base URL, Redis URL) while the block runs; every process is stopped afterwards.
+
+    `env` is added to the processes' environment; `log_dir` keeps the worker's and uvicorn's output (else the
+    workers' is dropped and uvicorn's warnings go to this terminal)."""
     os.environ.setdefault("STS_CACHE_DIR", str(REPO / ".sts-cache"))
     redis_proc, redis_url, tmp = start_redis()
-    env = dict(os.environ, STS_REDIS_URL=redis_url)
+    full_env = dict(os.environ, **(env or {}), STS_REDIS_URL=redis_url)
     port = free_port()
-    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    worker_out = open(log_dir / "worker.log", "w") if log_dir else subprocess.DEVNULL  # noqa: SIM115
+    api_out = open(log_dir / "api.log", "w") if log_dir else None  # noqa: SIM115
     procs = [
         subprocess.Popen(
-            [sys.executable, "-m", "worker.cli", "worker", "--count", str(workers)], cwd=REPO, env=env, **quiet
+            [sys.executable, "-m", "worker.cli", "worker", "--count", str(workers)],
+            cwd=REPO,
+            env=full_env,
+            stdout=worker_out,
+            stderr=subprocess.STDOUT,
         ),
         subprocess.Popen(
             [sys.executable, "-m", "uvicorn", "app.main:app", "--host", "127.0.0.1", "--port", str(port)]
             + ["--no-access-log", "--log-level", "warning"],
             cwd=REPO,
-            env=env,
+            env=full_env,
+            stdout=api_out,
+            stderr=subprocess.STDOUT if api_out else None,
         ),
     ]
     base = f"http://127.0.0.1:{port}"
