@@ -135,6 +135,29 @@ def test_warm_starts_cut_iterations_against_the_same_study_without_them(sclient:
     assert all(s["warm_started"] for s in warm_study["summary"]["points"] if s["values"]["duration_s"] != 1.8)
 
 
+def test_a_point_whose_seed_left_no_optimum_gets_the_full_strategy(study_redis, sclient: httpx.Client):
+    from redis import Redis
+
+    from app import solves
+    from app.config import Settings
+    from app.schemas import ScenarioCreate
+    from worker import store
+
+    conn = Redis.from_url(study_redis.url)
+    sc = ScenarioCreate.model_validate({"num_nodes": STUDY_NODES, "duration_s": 2.0})
+    missing = "f" * 64  # a seed that never finished: no job, no stored optimum
+    hit, st = solves.submit(conn, sc, Settings(redis_url=study_redis.url), seed_id=missing)
+    assert not hit and st.id == store.seeded_solve_id(sc.scenario_id(), missing)
+    body = wait_finished(sclient, st.id)
+    assert body["status"] == "finished", body
+    assert body["result"]["warm_start"] == {
+        "seed_id": missing,
+        "used": False,
+        "reason": "the seed solve has no stored optimum",
+    }
+    assert body["result"]["solver"]["strategy"]["chosen_start"] in ("hold35", "hold25", "hold10")
+
+
 def test_unknown_study_is_404_and_invalid_studies_are_422(sclient: httpx.Client):
     r = sclient.get("/api/v1/studies/" + "0" * 64)
     assert r.status_code == 404 and r.headers["content-type"].startswith(PROBLEM)
