@@ -27,6 +27,12 @@ class ScenarioCreate(Scenario):
                     "label": "low seat, weak knee",
                 },
                 {"trunk_flexion_deg": 30, "body_mass_kg": 82, "body_height_m": 1.80, "num_nodes": 100},
+                {
+                    "assist_profile": {
+                        "knee": {"points": [[0, 0], [20, 40], [60, 40], [100, 0]], "limit_Nm": 30}
+                    },
+                    "label": "knee device, 40 N m from 20 to 60 %, limited to 30 N m",
+                },
             ]
         },
     )

@@ -75,7 +75,7 @@ def evaluation_share(nodes: int) -> float:
     t0 = time.perf_counter()
     prep.cold(
         x0=guess(cond, STARTS["hold35"], 0.004),
-        p=cond.params(0.004),
+        p=cond.nlp_params(0.004),
         lbx=cond.lbx,
         ubx=cond.ubx,
         lbg=lbg,

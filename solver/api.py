@@ -20,13 +20,14 @@ def solve(
 ) -> Solution:
     """Solve one scenario with the full robustness strategy; raises solver.exceptions.SolveFailed.
 
-    An assisted scenario is solved twice: with the device, and without it for the comparison in the result."""
+    An assisted scenario (a share or a profile) is solved twice: with the device, and without it for the
+    comparison in the result."""
     t0 = time.perf_counter()
     solution = Solution(
         scenario, solve_raw(scenario, progress=progress, time_limit_s=time_limit_s, starts=starts, seed=seed)
     )
     if scenario.assisted:
-        plain = scenario.with_changes(assist_knee_pct=0.0, assist_hip_pct=0.0)
+        plain = scenario.with_changes(assist_knee_pct=0.0, assist_hip_pct=0.0, assist_profile=None)
         remaining = max(time_limit_s - (time.perf_counter() - t0), 1e-3)
         solution.baseline = Solution(plain, solve_raw(plain, time_limit_s=remaining, starts=starts))
     return solution

@@ -7,6 +7,10 @@
 | u_start/end | joint torques of static equilibrium in those poses                 | N m     |
 | y_seat      | seat surface height, placed so the seated start needs no knee torque | m     |
 | pen_0       | seat penetration of the seated start                               | m       |
+| d_k         | a profile device's torque at node k, in the sign of u (0 elsewhere) | N m    |
+| a_i         | a share device's share of joint i's torque                         | 1       |
+
+The person's torque is u - d (profile) or (1 - a) u (share); the bounds of a plausible adult hold for it.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ import numpy as np
 
 from solver.body import JOINTS, N_LINKS, Body, body_for
 from solver.dynamics import LAYOUT, SEAT_ALPHA_PER_M, SEAT_BETA_NS_M, body_params, continuous_functions
-from solver.problem import ABS_TO_ANAT, ANAT_TO_ABS, U_SCALE_NM, VariableViews
+from solver.problem import ABS_TO_ANAT, ANAT_TO_ABS, U_SCALE_NM, ParameterViews, VariableViews
 from solver.scenario import Scenario
 from solver.version import SOLVER_SETTINGS
 
@@ -35,6 +39,9 @@ TORQUE_LOWER_NM = np.array([-300.0, -200.0, -400.0, -300.0, -300.0, -60.0])
 TORQUE_UPPER_NM = np.array([100.0, 400.0, 200.0, 300.0, 300.0, 60.0])
 KNEE = JOINTS.index("knee")
 HIP = JOINTS.index("hip")
+# u -> extensor-positive torque, per joint (ankle: plantarflexion positive = -u1; knee extension = +u2; hip,
+# trunk and neck extension = -u): the results' convention, and that of a profile's torque_Nm.
+EXTENSOR_SIGN = np.array([-1.0, 1.0, -1.0, -1.0, -1.0, -1.0])
 
 # Anatomical angle bounds, deg: dorsiflexion, knee, hip, lumbar, thoracic, neck flexion (our reading of
 # normal ranges of motion, e.g. AAOS; the trunk ranges split the lumbar and thoracic shares).
@@ -88,6 +95,14 @@ class Conditions:
             seat_alpha=self.seat_alpha,
             seat_beta=self.seat_beta,
         )
+
+    def device(self) -> np.ndarray:
+        """d: a profile device's torque per node, (N+1, 6), N m in the sign of u (zeros without a device)."""
+        return device_torques(self.scenario)
+
+    def nlp_params(self, eps: float, seat_on: float = 1.0) -> np.ndarray:
+        """The NLP's parameter vector, [LAYOUT params; vec(D)]. Point-wise functions take `params` alone."""
+        return ParameterViews(self.scenario.num_nodes).pack(self.params(eps, seat_on), self.device())
 
 
 def start_pose(scenario: Scenario, body: Body) -> np.ndarray:
@@ -187,6 +202,34 @@ def assist_shares(scenario: Scenario) -> np.ndarray:
     return shares
 
 
+def node_pct(scenario: Scenario) -> np.ndarray:
+    """Each node's time as % of the movement, (N+1,)."""
+    return np.linspace(0.0, 100.0, scenario.num_nodes + 1)
+
+
+def profile_at_nodes(scenario: Scenario) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Per profiled joint, (as asked, as applied) at the nodes, extensor positive, N m: linear between the points,
+    the end values held outside them (np.interp's rule), then clipped to +-limit_Nm."""
+    out: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    if scenario.assist_profile is None:
+        return out
+    pct = node_pct(scenario)
+    for joint, profile in scenario.assist_profile.joints().items():
+        xs, ys = np.array(profile.points).T
+        asked = np.interp(pct, xs, ys)
+        out[joint] = (asked, np.clip(asked, -profile.limit_Nm, profile.limit_Nm))
+    return out
+
+
+def device_torques(scenario: Scenario) -> np.ndarray:
+    """d: the profile device's torque at every node, (N+1, 6), N m in the sign of u (zeros without one)."""
+    d = np.zeros((scenario.num_nodes + 1, N_LINKS))
+    for joint, (_, applied) in profile_at_nodes(scenario).items():
+        i = JOINTS.index(joint)
+        d[:, i] = EXTENSOR_SIGN[i] * applied
+    return d
+
+
 def torque_bounds(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
     """Bounds on the joint torque u (person plus device): the person's bounds / (1 - the device's share)."""
     lower, upper = TORQUE_LOWER_NM.copy(), TORQUE_UPPER_NM.copy()
@@ -197,20 +240,27 @@ def torque_bounds(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
     return lower / person, upper / person
 
 
+def torque_bound_grid(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """Per-node bounds on u, (N+1, 6): the person's torque u - d_k within the person's bounds, so
+    u_k in [lo + d_k, hi + d_k] (the start and end nodes are fixed separately, in `_bounds`)."""
+    lo, hi = torque_bounds(scenario)
+    d = device_torques(scenario)
+    return lo + d, hi + d
+
+
 def _bounds(
     scenario: Scenario, q_start: np.ndarray, q_end: np.ndarray, u_start: np.ndarray, u_end: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     n = scenario.num_nodes
     views = VariableViews(n)
-    u_lo, u_hi = torque_bounds(scenario)
+    u_lo_grid, u_hi_grid = torque_bound_grid(scenario)
     r_lo = np.tile(ANGLE_LOWER_DEG * DEG, (n + 1, 1))
     r_hi = np.tile(ANGLE_UPPER_DEG * DEG, (n + 1, 1))
-    u_lo_grid = np.tile(u_lo, (n + 1, 1))
-    u_hi_grid = np.tile(u_hi, (n + 1, 1))
     # A start pose beyond the angle bounds is still the start: widen the bounds to it rather than fail.
     r_start = ABS_TO_ANAT @ q_start
     r_lo = np.minimum(r_lo, r_start)
     r_hi = np.maximum(r_hi, r_start)
+    # The start and end torques stay the total static torques; the person's there is u - d_k, whatever d_k is.
     for k, q, u in ((0, q_start, u_start), (n, q_end, u_end)):
         r = ABS_TO_ANAT @ q
         r_lo[k] = r_hi[k] = r
@@ -226,4 +276,14 @@ def absolute(r: np.ndarray) -> np.ndarray:
     return (ANAT_TO_ABS @ np.asarray(r).T).T
 
 
-__all__ = ["Conditions", "conditions_for", "static_torques", "start_pose", "torque_bounds", "U_SCALE_NM"]
+__all__ = [
+    "Conditions",
+    "conditions_for",
+    "device_torques",
+    "profile_at_nodes",
+    "static_torques",
+    "start_pose",
+    "torque_bound_grid",
+    "torque_bounds",
+    "U_SCALE_NM",
+]

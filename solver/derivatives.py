@@ -11,6 +11,13 @@ global matrices IPOPT asks for (the upper triangle, for the Hessian).
 | l_k      | sigma J_k + (lambda_k . a_k + lambda_(k+1) . b_k) / (h U) + mu pen terms  | 1    |
 | H_k      | d^2 l_k / d z_k^2, dense                                                  | -    |
 | S        | constant scatter: triu nonzeros = S vec([H_0 ... H_(N-1)])                | 1    |
+| d_k      | a profile device's torque at node k (the NLP parameter D's column k)      | N m  |
+
+Both functions take the NLP's whole parameter vector [LAYOUT params; vec(D)] (problem.ParameterViews). The
+constraints do not depend on D (the body feels the total torque u, whoever supplies it), so neither does their
+Jacobian: its blocks are built without d, and building fails if that ever stops being true. The Hessian blocks
+are evaluated with each interval's own d_k, d_(k+1), although the cost is quadratic in the person's torque
+u - d, so that its second derivatives are constant in d: passing d keeps them right if that ever changes.
 """
 
 from __future__ import annotations
@@ -20,20 +27,21 @@ import numpy as np
 
 from solver.body import N_LINKS
 from solver.dynamics import LAYOUT, interval_function
-from solver.problem import ANAT_TO_ABS, MAX_PENETRATION_M, N_VARS_PER_NODE, U_SCALE_NM
+from solver.problem import ANAT_TO_ABS, MAX_PENETRATION_M, N_VARS_PER_NODE, U_SCALE_NM, ParameterViews
 
 BLOCK = 2 * N_VARS_PER_NODE  # 24
 
 
-def _interval_in_z(z: ca.SX, p: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]:
-    """a, b, cost, pen(node k), pen(node k+1) of one interval, in the NLP's own variables z."""
+def _interval_in_z(z: ca.SX, d0: ca.SX, d1: ca.SX, p: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]:
+    """a, b, cost, pen(node k), pen(node k+1) of one interval, in the NLP's own variables z; d0, d1 are the
+    device's torques at its nodes and p the LAYOUT params."""
     par = LAYOUT.view(p)
     a_mat = ca.DM(ANAT_TO_ABS)
     q0 = a_mat @ z[0:N_LINKS]
     u0 = U_SCALE_NM * z[N_LINKS : 2 * N_LINKS]
     q1 = a_mat @ z[2 * N_LINKS : 3 * N_LINKS]
     u1 = U_SCALE_NM * z[3 * N_LINKS : 4 * N_LINKS]
-    a, b, cost = interval_function()(q0, q1, u0, u1, p)
+    a, b, cost = interval_function()(q0, q1, u0, u1, d0, d1, p)
     scale = 1.0 / (par["h"] * U_SCALE_NM)
 
     def pen(q: ca.SX) -> ca.SX:
@@ -43,11 +51,22 @@ def _interval_in_z(z: ca.SX, p: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.S
     return a * scale, b * scale, cost, pen(q0), pen(q1)
 
 
+def _without_device(expr: ca.SX, d: ca.SX, what: str) -> ca.SX:
+    """expr, checked not to depend on the device torques d (so the caller may leave them out)."""
+    if ca.depends_on(expr, d):
+        raise AssertionError(f"{what} depends on the device torques: pass them in")
+    return expr
+
+
 def _jacobian_blocks() -> tuple[ca.Function, ca.Sparsity, ca.Sparsity, ca.Sparsity]:
     z = ca.SX.sym("z", BLOCK)
     p = ca.SX.sym("p", LAYOUT.size)
-    a, b, _, pen0, _ = _interval_in_z(z, p)
-    ja, jb, jp = ca.jacobian(a, z), ca.jacobian(b, z), ca.jacobian(pen0, z)
+    d0, d1 = ca.SX.sym("d0", N_LINKS), ca.SX.sym("d1", N_LINKS)
+    d = ca.vertcat(d0, d1)
+    a, b, _, pen0, _ = _interval_in_z(z, d0, d1, p)
+    ja, jb, jp = (
+        _without_device(ca.jacobian(expr, z), d, "the constraint Jacobian") for expr in (a, b, pen0)
+    )
     fn = ca.Function(
         "interval_jacobian", [z, p], [ca.vertcat(ca.vec(ja.nz[:]), ca.vec(jb.nz[:]), ca.vec(jp.nz[:]))]
     )
@@ -56,6 +75,7 @@ def _jacobian_blocks() -> tuple[ca.Function, ca.Sparsity, ca.Sparsity, ca.Sparsi
 
 def _block_function() -> tuple[ca.Function, ca.Sparsity]:
     z = ca.SX.sym("z", BLOCK)
+    d0, d1 = ca.SX.sym("d0", N_LINKS), ca.SX.sym("d1", N_LINKS)
     p = ca.SX.sym("p", LAYOUT.size)
     lam_a = ca.SX.sym("lam_a", N_LINKS)
     lam_b = ca.SX.sym("lam_b", N_LINKS)
@@ -63,11 +83,11 @@ def _block_function() -> tuple[ca.Function, ca.Sparsity]:
     first = ca.SX.sym("first")  # 1 on interval 0, which also carries node 0's penetration term
     mu0 = ca.SX.sym("mu0")
     mu1 = ca.SX.sym("mu1")
-    a, b, cost, pen0, pen1 = _interval_in_z(z, p)
+    a, b, cost, pen0, pen1 = _interval_in_z(z, d0, d1, p)
     lag = sigma * cost + ca.dot(lam_a, a) + ca.dot(lam_b, b) + first * mu0 * pen0 + mu1 * pen1
     hess = ca.hessian(lag, z)[0]
     # Only the structural nonzeros travel: the torque-torque blocks are diagonal, much of the rest is empty.
-    inputs = [z, p, lam_a, lam_b, sigma, first, mu0, mu1]
+    inputs = [z, d0, d1, p, lam_a, lam_b, sigma, first, mu0, mu1]
     return ca.Function("interval_hessian", inputs, [ca.vec(hess.nz[:])]), hess.sparsity()
 
 
@@ -100,7 +120,9 @@ def hessian_of_lagrangian(num_intervals: int) -> ca.Function:
     """hess_lag(x, p, lam_f, lam_g) -> triu(H) for nlpsol's `hess_lag` option."""
     n = num_intervals
     w = ca.MX.sym("x", N_VARS_PER_NODE * (n + 1))
-    p = ca.MX.sym("p", LAYOUT.size)
+    params = ParameterViews(n)
+    p = ca.MX.sym("p", params.size)
+    par, device = params.symbolic(p)
     lam_f = ca.MX.sym("lam_f")
     n_dyn = N_LINKS * (n + 1)
     lam_g = ca.MX.sym("lam_g", n_dyn + n + 1)
@@ -112,7 +134,16 @@ def hessian_of_lagrangian(num_intervals: int) -> ca.Function:
     first[0] = 1.0
     block, local = _block_function()
     blocks = block.map(n, "serial")(
-        z, ca.repmat(p, 1, n), lam[:, :n], lam[:, 1:], ca.repmat(lam_f, 1, n), first, mu[:, :n], mu[:, 1:]
+        z,
+        device[:, :n],
+        device[:, 1:],
+        ca.repmat(par, 1, n),
+        lam[:, :n],
+        lam[:, 1:],
+        ca.repmat(lam_f, 1, n),
+        first,
+        mu[:, :n],
+        mu[:, 1:],
     )
     sp, scatter = _scatter(n, local)
     values = ca.mtimes(scatter, ca.vec(blocks))
@@ -129,6 +160,7 @@ def jacobian_of_constraints(nlp: dict[str, ca.MX], num_intervals: int) -> ca.Fun
     n_dyn = N_LINKS * (n + 1)
     ng = n_dyn + n + 1
     w, p = nlp["x"], nlp["p"]
+    par, _ = ParameterViews(n).symbolic(p)  # the constraints do not depend on the device torques D
     grid = ca.reshape(w, N_VARS_PER_NODE, n + 1)
     z = ca.vertcat(grid[:, :n], grid[:, 1:])
     block, sp_a, sp_b, sp_p = _jacobian_blocks()
@@ -137,7 +169,9 @@ def jacobian_of_constraints(nlp: dict[str, ca.MX], num_intervals: int) -> ca.Fun
     # the last node's penetration row comes from the last interval's pen(node k+1)
     z_last = ca.SX.sym("z", BLOCK)
     p_sym = ca.SX.sym("p", LAYOUT.size)
-    jp_last = ca.jacobian(_interval_in_z(z_last, p_sym)[4], z_last)
+    d_last = ca.SX.sym("d", 2 * N_LINKS)
+    pen_last = _interval_in_z(z_last, d_last[:N_LINKS], d_last[N_LINKS:], p_sym)[4]
+    jp_last = _without_device(ca.jacobian(pen_last, z_last), d_last, "the constraint Jacobian")
     last_fn = ca.Function("last_pen_jacobian", [z_last, p_sym], [ca.vec(jp_last.nz[:])])
     for k in range(n):
         off = N_VARS_PER_NODE * k
@@ -162,6 +196,6 @@ def jacobian_of_constraints(nlp: dict[str, ca.MX], num_intervals: int) -> ca.Fun
     nz = np.searchsorted(unique, key)
     total = per_block * n + jp_last.sparsity().nnz()
     scatter = ca.DM.triplet(nz.tolist(), s_idx.tolist(), np.ones(len(s_idx)).tolist(), sp_global.nnz(), total)
-    values = ca.vertcat(ca.vec(block.map(n, "serial")(z, ca.repmat(p, 1, n))), last_fn(z[:, n - 1], p))
+    values = ca.vertcat(ca.vec(block.map(n, "serial")(z, ca.repmat(par, 1, n))), last_fn(z[:, n - 1], par))
     jac = ca.MX(sp_global, ca.mtimes(scatter, values))
     return ca.Function("nlp_jac_g", [w, p], [nlp["g"], jac], ["x", "p"], ["g", "jac_g_x"])

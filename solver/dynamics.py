@@ -9,6 +9,8 @@ parameter vector described by `ParamLayout`, so one built problem serves every b
 | q, theta    | absolute link angles                                           | rad         |
 | v           | angular velocities dq/dt                                        | rad/s       |
 | u           | joint torques; u_i acts +u_i on link i and -u_i on link i-1    | N m         |
+| d           | a profile device's torque, part of u, known per node; person   | N m         |
+|             | = u - d                                                        |             |
 | Q           | generalized forces: u_i - u_(i+1) + damping + J^T F_seat       | N m         |
 | P_i         | lower joint of link i (P_1 ankle, P_3 hip, P_7 top of head)    | m           |
 | G_i         | centre of mass of link i                                       | m           |
@@ -267,11 +269,18 @@ def interval_function() -> ca.Function:
     Outputs a = D1 L_d(q0, q1) + f-, b = D2 L_d(q0, q1) + f+, with f- = f+ = (h/2) Q at the interval midpoint,
     and the interval's share of J (trapezoidal effort plus torque-rate term). The DEL at an inner node k is
     b_(k-1) + a_k = 0; the Legendre transforms give p_0 = -a_0 and p_N = b_(N-1).
+
+    u0, u1 are the total joint torques (person and device): the body feels them all. d0, d1 are a profile
+    device's torques at the two nodes (zeros without one): the cost counts the person's torques u - d only, in
+    the effort and in the torque-rate term. a and b do not depend on d; the cost is quadratic in u - d, so its
+    Hessian in u does not depend on d either, only its gradient does.
     """
     q0 = ca.SX.sym("q0", N_LINKS)
     q1 = ca.SX.sym("q1", N_LINKS)
     u0 = ca.SX.sym("u0", N_LINKS)
     u1 = ca.SX.sym("u1", N_LINKS)
+    d0 = ca.SX.sym("d0", N_LINKS)
+    d1 = ca.SX.sym("d1", N_LINKS)
     p = ca.SX.sym("p", LAYOUT.size)
     par = LAYOUT.view(p)
     h = par["h"]
@@ -280,9 +289,14 @@ def interval_function() -> ca.Function:
     force = 0.5 * h * forces(0.5 * (q0 + q1), (q1 - q0) / h, 0.5 * (u0 + u1), p)
     a = ca.gradient(ld, q0) + force
     b = ca.gradient(ld, q1) + force
-    effort = 0.5 * h * (ca.dot(par["alpha"], u0**2) + ca.dot(par["alpha"], u1**2))
-    rate = par["w_rate"] * h * ca.sumsqr((u1 - u0) / h)
+    person0, person1 = u0 - d0, u1 - d1
+    effort = 0.5 * h * (ca.dot(par["alpha"], person0**2) + ca.dot(par["alpha"], person1**2))
+    rate = par["w_rate"] * h * ca.sumsqr((person1 - person0) / h)
     cost = (effort + rate) / par["cost_scale"]
     return ca.Function(
-        "interval", [q0, q1, u0, u1, p], [a, b, cost], ["q0", "q1", "u0", "u1", "p"], ["a", "b", "cost"]
+        "interval",
+        [q0, q1, u0, u1, d0, d1, p],
+        [a, b, cost],
+        ["q0", "q1", "u0", "u1", "d0", "d1", "p"],
+        ["a", "b", "cost"],
     )

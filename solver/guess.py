@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver.conditions import DEG, Conditions, anatomical, static_torques, torque_bounds
+from solver.conditions import DEG, Conditions, anatomical, static_torques, torque_bound_grid
 from solver.problem import VariableViews
 
 
@@ -57,8 +57,11 @@ def guess(cond: Conditions, start: Start, eps: float) -> np.ndarray:
     down = _smoothstep((s - s_peak) / (1.0 - s_peak))
     trunk = np.where(s <= s_peak, phi0 + (peak - phi0) * up, peak * (1.0 - down))
     q[:, 2:] = trunk[:, None]
-    p = cond.params(eps)
-    lo, hi = torque_bounds(cond.scenario)
-    u = np.array([np.clip(static_torques(qk, p), lo, hi) for qk in q])
+    p = cond.params(eps)  # point-wise: the LAYOUT params alone
+    # the total torques that hold each guessed pose, within that node's bounds (the person's, shifted by d_k)
+    lo, hi = torque_bound_grid(cond.scenario)
+    u = np.array(
+        [np.clip(static_torques(qk, p), lo_k, hi_k) for qk, lo_k, hi_k in zip(q, lo, hi, strict=True)]
+    )
     u[0], u[-1] = cond.u_start, cond.u_end
     return VariableViews(n).join(anatomical(q), u)

@@ -12,7 +12,13 @@ by node.
 |        | neck flexion); theta = A r                                                 |       |
 | s_k    | scaled joint torques u_k / U_SCALE                                         | 1     |
 | a_k,b_k| D1/D2 L_d + f of interval k (see dynamics.interval_function)               | N m s |
-| J      | sum over intervals of the trapezoidal effort and torque-rate terms         | 1     |
+| d_k    | a profile device's torque at node k (sign of u); known, so a parameter     | N m   |
+| D      | [d_0 ... d_N], 6 x (N+1); zero without a device                            | N m   |
+| J      | sum over intervals of the trapezoidal effort and torque-rate terms of the  | 1     |
+|        | person's torque u - d                                                      |       |
+
+The NLP's parameter vector is p = [LAYOUT params; vec(D)] (`ParameterViews`): the dynamics see the total torque
+u, the cost the person's u - d.
 """
 
 from __future__ import annotations
@@ -59,11 +65,52 @@ class VariableViews:
         return np.hstack([r, np.asarray(u) / U_SCALE_NM]).ravel()
 
 
+@dataclass(frozen=True)
+class ParameterViews:
+    """Where each part lives in the NLP's parameter vector p = [LAYOUT params; vec(D)].
+
+    D is 6 x (N+1), one column per node; vec stacks the columns, so vec(D) is node-major: [d_0, d_1, ...]."""
+
+    num_intervals: int
+
+    @property
+    def device_size(self) -> int:
+        return N_LINKS * (self.num_intervals + 1)
+
+    @property
+    def size(self) -> int:
+        return LAYOUT.size + self.device_size
+
+    def pack(self, layout: np.ndarray, device: np.ndarray) -> np.ndarray:
+        """layout: LAYOUT params; device: d per node, (N+1, 6), N m in the sign of u."""
+        layout = np.asarray(layout, dtype=float).ravel()
+        device = np.asarray(device, dtype=float)
+        if layout.size != LAYOUT.size or device.shape != (self.num_intervals + 1, N_LINKS):
+            raise ValueError(
+                f"parameters of shape {layout.shape} and {device.shape}; expected ({LAYOUT.size},) and "
+                f"({self.num_intervals + 1}, {N_LINKS})"
+            )
+        return np.concatenate([layout, device.ravel()])  # row-major (N+1, 6) = node-major vec(D)
+
+    def split(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(LAYOUT params, device torques (N+1, 6)) of a numeric p."""
+        p = np.asarray(p, dtype=float).ravel()
+        return p[: LAYOUT.size].copy(), p[LAYOUT.size :].reshape(self.num_intervals + 1, N_LINKS).copy()
+
+    def symbolic(self, p: ca.MX) -> tuple[ca.MX, ca.MX]:
+        """(LAYOUT params, D as 6 x (N+1)) of a symbolic p."""
+        return p[: LAYOUT.size], ca.reshape(p[LAYOUT.size :], N_LINKS, self.num_intervals + 1)
+
+
 @dataclass
 class BuiltProblem:
     num_intervals: int
     nlp: dict[str, ca.MX]
     views: VariableViews
+
+    @property
+    def params(self) -> ParameterViews:
+        return ParameterViews(self.num_intervals)
 
     @property
     def num_dynamics(self) -> int:
@@ -85,21 +132,24 @@ def build_problem(num_intervals: int) -> BuiltProblem:
     views = VariableViews(n)
     # --- variables
     w = ca.MX.sym("w", views.size)
-    p = ca.MX.sym("p", LAYOUT.size)
+    p = ca.MX.sym("p", ParameterViews(n).size)
+    par, device = ParameterViews(n).symbolic(p)
     grid = ca.reshape(w, N_VARS_PER_NODE, n + 1)
     r = grid[:N_LINKS, :]
     q = ca.mtimes(ca.DM(ANAT_TO_ABS), r)
     u = grid[N_LINKS:, :] * U_SCALE_NM
     # --- dynamics and objective: one interval's equations, mapped over the horizon
     interval = interval_function().map(n, "serial")
-    a, b, cost = interval(q[:, :n], q[:, 1:], u[:, :n], u[:, 1:], ca.repmat(p, 1, n))
-    h = p[LAYOUT.slices["h"]]
+    a, b, cost = interval(
+        q[:, :n], q[:, 1:], u[:, :n], u[:, 1:], device[:, :n], device[:, 1:], ca.repmat(par, 1, n)
+    )
+    h = par[LAYOUT.slices["h"]]
     residual_scale = 1.0 / (h * U_SCALE_NM)
     # --- constraints: p_0 = -a_0 = 0, inner DEL b_(k-1) + a_k = 0, p_N = b_(N-1) = 0
     g = ca.horzcat(a[:, 0], b[:, : n - 1] + a[:, 1:], b[:, n - 1]) * residual_scale
     # --- path constraint: seat penetration / MAX_PENETRATION <= 1 at every node
-    length = p[LAYOUT.slices["length"]]
+    length = par[LAYOUT.slices["length"]]
     hip_y = length[0] * ca.cos(q[0, :]) + length[1] * ca.cos(q[1, :])
-    pen = (p[LAYOUT.slices["y_seat"]] - hip_y) / MAX_PENETRATION_M
+    pen = (par[LAYOUT.slices["y_seat"]] - hip_y) / MAX_PENETRATION_M
     nlp = {"x": w, "p": p, "f": ca.sum2(cost), "g": ca.vertcat(ca.vec(g), ca.vec(pen))}
     return BuiltProblem(n, nlp, views)

@@ -15,10 +15,24 @@ Importing this module must stay cheap (no CasADi): the web process imports it to
 | num_nodes            | 1                | 100              | 20 to 400     |
 | assist_knee_pct      | %                | 0                | 0 to 80       |
 | assist_hip_pct       | %                | 0                | 0 to 80       |
+| assist_profile       | % and N m        | null             | see below     |
 | label                | text             | null             | <= 80 chars   |
 
 `body_mass_kg` and `body_height_m` both null select the paper's Table 1 body; setting either selects the
 de Leva (1996) body scaled to them, the other one taking the paper subject's value.
+
+`assist_profile` is the second kind of assistive device: it plays a torque profile over the movement, clipped to
+its own limit. Per joint (knee, hip; either or both):
+
+| key       | unit                          | allowed                                              |
+|-----------|-------------------------------|------------------------------------------------------|
+| points    | [% of the movement, N m] each | 2 to 21 points; pct 0 to 100, strictly increasing;   |
+|           |                               | torque -200 to 200 N m, extensor positive            |
+| limit_Nm  | N m                           | above 0, at most 200; the profile is clipped to +-it |
+
+Between points the torque is interpolated linearly; before the first and after the last point the end value is
+held. A joint has either a share (assist_<joint>_pct > 0) or a profile, not both. The canonical form (the cache
+key) names `assist_profile` only when it is set, so every scenario without one keeps its id.
 """
 
 from __future__ import annotations
@@ -26,6 +40,8 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import sys
+from collections.abc import Mapping, Sequence
 from typing import Annotated, Any
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
@@ -51,6 +67,16 @@ RANGES: dict[str, tuple[float, float, str, float | int | None]] = {
 }
 LABEL_MAX_CHARS = 80
 
+# The assist profile (our choices). 200 N m (both legs summed) is half the knee's extension bound in
+# solver/conditions.py, the order of the strongest powered knee exoskeletons' peak torques; 21 points place one
+# every 5 % of the movement, finer than a device's controller would be specified.
+PROFILE_JOINTS = ("knee", "hip")
+PROFILE_PCT_RANGE = (0.0, 100.0)  # % of the movement
+PROFILE_TORQUE_RANGE_NM = (-200.0, 200.0)  # extensor positive, N m
+PROFILE_LIMIT_MAX_NM = 200.0  # the device's own limit, N m; above 0
+PROFILE_POINTS_RANGE = (2, 21)
+PROFILE_KEYS = ("points", "limit_Nm")
+
 
 def _fmt(x: float) -> str:
     return f"{x:g}"
@@ -61,6 +87,17 @@ def _range_text(name: str) -> str:
     return f"{_fmt(lo)} to {_fmt(hi)}" + (f" {unit}" if unit else "")
 
 
+def _shown(v: Any, limit: int = 60) -> str:
+    """repr for a message, cut short: a rejected value may be a whole request's worth of JSON."""
+    text = repr(v)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _fits_float(v: int | float) -> bool:
+    """False for a JSON integer beyond the float range (1 and 400 zeros): math.isfinite would raise on it."""
+    return isinstance(v, float) or abs(v) <= sys.float_info.max
+
+
 def _number(name: str, integer: bool = False):
     """A before-validator: a real JSON number (not a bool, not a string), finite, inside RANGES[name]."""
 
@@ -69,6 +106,8 @@ def _number(name: str, integer: bool = False):
             return None
         if isinstance(v, bool) or not isinstance(v, int | float):
             raise ValueError(f"{name} must be a number ({_range_text(name)}), got {type(v).__name__} {v!r}")
+        if not _fits_float(v):
+            raise ValueError(f"{name} = {_shown(v)} is outside the allowed range {_range_text(name)}")
         if not math.isfinite(v):
             raise ValueError(f"{name} = {v!r} is not a finite number; allowed {_range_text(name)}")
         if integer and float(v) != int(v):
@@ -91,6 +130,155 @@ def _label(v: Any) -> Any:
     if len(v) > LABEL_MAX_CHARS:
         raise ValueError(f"label has {len(v)} characters; at most {LABEL_MAX_CHARS} are allowed")
     return v
+
+
+def _profile_number(where: str, v: Any, allowed: str) -> float:
+    """One number of a profile: a real JSON number (not a bool, not a string), finite. `where` names it, e.g.
+    "assist_profile.knee.points.2: pct" or "assist_profile.knee.limit_Nm"."""
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise ValueError(f"{where} must be a number ({allowed}), got {type(v).__name__} {_shown(v)}")
+    if not _fits_float(v):
+        raise ValueError(f"{where} = {_shown(v)} is outside the allowed range {allowed}")
+    if not math.isfinite(v):
+        raise ValueError(f"{where} = {v!r} is not a finite number; allowed {allowed}")
+    return float(v)
+
+
+def _joint_profile(where: str, v: Any) -> dict[str, Any]:
+    """One joint's profile, checked key by key; messages name the dotted field, the value and the range."""
+    if isinstance(v, BaseModel):
+        v = v.model_dump()
+    if not isinstance(v, Mapping):
+        raise ValueError(
+            f"{where} must be an object {{points, limit_Nm}} or null, got {type(v).__name__} {_shown(v)}"
+        )
+    for key in v:
+        if key not in PROFILE_KEYS:
+            raise ValueError(f"{where}.{key} is not a profile field; allowed: {', '.join(PROFILE_KEYS)}")
+    for key in PROFILE_KEYS:
+        if key not in v:
+            raise ValueError(f"{where}.{key} is required")
+    lo_pct, hi_pct = PROFILE_PCT_RANGE
+    lo_tq, hi_tq = PROFILE_TORQUE_RANGE_NM
+    pct_text = f"{_fmt(lo_pct)} to {_fmt(hi_pct)} %"
+    tq_text = f"{_fmt(lo_tq)} to {_fmt(hi_tq)} N m"
+    fewest, most = PROFILE_POINTS_RANGE
+    points = v["points"]
+    if isinstance(points, str | bytes) or not isinstance(points, Sequence):
+        raise ValueError(
+            f"{where}.points must be a list of [pct, torque_Nm] pairs ({fewest} to {most}), "
+            f"got {type(points).__name__} {_shown(points)}"
+        )
+    if not fewest <= len(points) <= most:
+        count = f"{len(points)} point" + ("" if len(points) == 1 else "s")
+        raise ValueError(f"{where}.points has {count}; allowed {fewest} to {most}")
+    out: list[list[float]] = []
+    for i, point in enumerate(points):
+        at = f"{where}.points.{i}"
+        if isinstance(point, str | bytes) or not isinstance(point, Sequence) or len(point) != 2:
+            raise ValueError(f"{at} must be a pair [pct, torque_Nm], got {_shown(point)}")
+        pct = _profile_number(f"{at}: pct", point[0], pct_text)
+        torque = _profile_number(f"{at}: torque_Nm", point[1], tq_text)
+        shown = f"[{_fmt(pct)}, {_fmt(torque)}]"
+        if not lo_pct <= pct <= hi_pct:
+            raise ValueError(f"{at} = {shown}: pct {_fmt(pct)} is outside the allowed range {pct_text}")
+        if not lo_tq <= torque <= hi_tq:
+            raise ValueError(
+                f"{at} = {shown}: torque_Nm {_fmt(torque)} is outside the allowed range {tq_text}"
+            )
+        if out and pct <= out[-1][0]:
+            raise ValueError(
+                f"{at} = {shown}: pct {_fmt(pct)} must be greater than the previous point's "
+                f"{_fmt(out[-1][0])} (strictly increasing, {pct_text})"
+            )
+        out.append([pct, torque])
+    limit_text = f"above 0 up to {_fmt(PROFILE_LIMIT_MAX_NM)} N m"
+    limit = _profile_number(f"{where}.limit_Nm", v["limit_Nm"], limit_text)
+    if not 0.0 < limit <= PROFILE_LIMIT_MAX_NM:
+        raise ValueError(f"{where}.limit_Nm = {_fmt(limit)} is outside the allowed range {limit_text}")
+    return {"points": out, "limit_Nm": limit}
+
+
+def _assist_profile(v: Any) -> Any:
+    """A before-validator for assist_profile: null, or {knee?, hip?}, each a profile or null."""
+    if v is None:
+        return None
+    if isinstance(v, BaseModel):
+        v = v.model_dump()
+    if not isinstance(v, Mapping):
+        raise ValueError(
+            f"assist_profile must be an object with a profile per joint ({', '.join(PROFILE_JOINTS)}) or "
+            f"null, got {type(v).__name__} {_shown(v)}"
+        )
+    for key in v:
+        if key not in PROFILE_JOINTS:
+            raise ValueError(
+                f"assist_profile.{key} is not a joint a device can assist; allowed: {', '.join(PROFILE_JOINTS)}"
+            )
+    joints = {j: _joint_profile(f"assist_profile.{j}", v[j]) for j in PROFILE_JOINTS if v.get(j) is not None}
+    # An object naming no joint ({} or every joint null, as a design tool toggling joints may send) is no device:
+    # the same scenario, and the same id, as null.
+    return joints or None
+
+
+class JointProfile(BaseModel):
+    """One joint's device torque over the movement (checked by `_assist_profile`, which names every field)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    points: tuple[
+        tuple[
+            Annotated[float, Field(ge=PROFILE_PCT_RANGE[0], le=PROFILE_PCT_RANGE[1])],
+            Annotated[float, Field(ge=PROFILE_TORQUE_RANGE_NM[0], le=PROFILE_TORQUE_RANGE_NM[1])],
+        ],
+        ...,
+    ] = Field(
+        description=(
+            "The device's torque over the movement as [pct, torque_Nm] points: pct = % of the movement "
+            f"({_fmt(PROFILE_PCT_RANGE[0])} to {_fmt(PROFILE_PCT_RANGE[1])}, strictly increasing), torque_Nm = "
+            f"the device's torque, N m, extensor positive like the result's torque_Nm "
+            f"({_fmt(PROFILE_TORQUE_RANGE_NM[0])} to {_fmt(PROFILE_TORQUE_RANGE_NM[1])}). Linear between "
+            "points; before the first and after the last point the end value is held."
+        ),
+        min_length=PROFILE_POINTS_RANGE[0],
+        max_length=PROFILE_POINTS_RANGE[1],
+        examples=[[[0, 0], [20, 40], [60, 40], [100, 0]]],
+    )
+    limit_Nm: float = Field(
+        description=(
+            "The device's own torque limit, N m: the profile is clipped to +-limit_Nm "
+            f"(above 0 up to {_fmt(PROFILE_LIMIT_MAX_NM)})."
+        ),
+        gt=0.0,
+        le=PROFILE_LIMIT_MAX_NM,
+        examples=[30.0],
+    )
+
+    def canonical(self) -> dict[str, Any]:
+        return {
+            "points": [[_canonical_float(pct), _canonical_float(tq)] for pct, tq in self.points],
+            "limit_Nm": _canonical_float(self.limit_Nm),
+        }
+
+
+class AssistProfile(BaseModel):
+    """A device that plays a torque profile at the knee, the hip, or both."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    knee: JointProfile | None = Field(None, description="The knee device's profile; null = none.")
+    hip: JointProfile | None = Field(None, description="The hip device's profile; null = none.")
+
+    def joints(self) -> dict[str, JointProfile]:
+        """The assisted joints' profiles, in PROFILE_JOINTS order."""
+        return {j: p for j in PROFILE_JOINTS if (p := getattr(self, j)) is not None}
+
+    def canonical(self) -> dict[str, Any]:
+        return {j: p.canonical() for j, p in self.joints().items()}
+
+
+def _canonical_float(v: float) -> float:
+    return float(f"{v:.12g}")
 
 
 def _example(name: str) -> dict[str, Any]:
@@ -190,6 +378,23 @@ class Scenario(BaseModel):
             **_example("assist_hip_pct"),
         ),
     ]
+    assist_profile: Annotated[
+        AssistProfile | None,
+        BeforeValidator(_assist_profile),
+        Field(
+            None,
+            description=(
+                "An assistive device that plays a torque profile over the movement, with its own limit: "
+                '{"knee": {"points": [[pct, torque_Nm], ...], "limit_Nm": L}, "hip": {...}} (either joint or '
+                "both). pct = % of the movement (0 to 100, strictly increasing, 2 to 21 points); torque_Nm = the "
+                "device's torque, N m, extensor positive (-200 to 200); linear between points, the end values "
+                "held before the first and after the last point; clipped to +-limit_Nm (above 0 up to 200). A "
+                "joint has either a share (assist_knee_pct, assist_hip_pct) or a profile, not both. null (or an "
+                "object naming no joint) = none."
+            ),
+            examples=[{"knee": {"points": [[0, 0], [20, 40], [60, 40], [100, 0]], "limit_Nm": 30}}],
+        ),
+    ]
     label: Annotated[
         str | None,
         BeforeValidator(_label),
@@ -208,20 +413,37 @@ class Scenario(BaseModel):
             object.__setattr__(self, "body_height_m", self.body_height_m or PAPER_SUBJECT_HEIGHT_M)
         return self
 
+    @model_validator(mode="after")
+    def _one_device_per_joint(self) -> Scenario:
+        if self.assist_profile is not None:
+            for joint in self.assist_profile.joints():
+                share = getattr(self, f"assist_{joint}_pct")
+                if share > 0:
+                    raise ValueError(
+                        f"assist_{joint}_pct = {_fmt(share)} and assist_profile.{joint} both assist the {joint}; "
+                        f"a joint's device has either a share or a profile: set assist_{joint}_pct to 0 or "
+                        f"leave the {joint} out of assist_profile"
+                    )
+        return self
+
     @property
     def assisted(self) -> bool:
-        return self.assist_knee_pct > 0 or self.assist_hip_pct > 0
+        return self.assist_knee_pct > 0 or self.assist_hip_pct > 0 or self.assist_profile is not None
 
     @property
     def body_model(self) -> str:
         return "paper_table1" if self.body_mass_kg is None else "de_leva_1996"
 
     def canonical(self) -> dict[str, Any]:
-        """Defaults filled in, label left out, floats in one format (12 significant digits)."""
+        """Defaults filled in, label left out, floats in one format (12 significant digits).
+
+        `assist_profile` appears only when set: scenarios without one keep the ids they had before it existed."""
         out: dict[str, Any] = {}
         for name in RANGES:
             v = getattr(self, name)
-            out[name] = v if v is None or isinstance(v, int) else float(f"{v:.12g}")
+            out[name] = v if v is None or isinstance(v, int) else _canonical_float(v)
+        if self.assist_profile is not None:
+            out["assist_profile"] = self.assist_profile.canonical()
         return out
 
     def canonical_json(self) -> str:

@@ -13,6 +13,11 @@ ankle.
 | GRF    | sum m_i (a_Gi + g) + m_feet g - F_seat                        | N     |
 | CoP    | plantarflexor torque / vertical GRF, forward of the ankle     | m     |
 | BW     | body weight, total mass times g                               | N     |
+| d      | a profile device's torque at the nodes (extensor positive in   | N m   |
+|        | results; the NLP parameter D in the sign of u)                 |       |
+
+The person's torque is the joint torque less the device's: torque - d for a profile, (1 - a) torque for a share
+a. Person effort = integral of the sum of the person's squared joint torques (trapezoidal), N^2 m^2 s.
 """
 
 from __future__ import annotations
@@ -27,15 +32,13 @@ import casadi as ca
 import numpy as np
 
 from solver.body import GRAVITY_M_S2, JOINTS, LINKS
-from solver.conditions import absolute, assist_shares
+from solver.conditions import EXTENSOR_SIGN, absolute, assist_shares, profile_at_nodes
 from solver.dynamics import continuous_functions
 from solver.scenario import Scenario
 from solver.solve import RawSolution, ipopt_version
 from solver.version import MODEL_VERSION, SOLVER_SETTINGS
 
 RAD2DEG = 180.0 / np.pi
-# u -> extensor-positive torque, per joint (ankle: plantarflexion positive = -u1; knee extension = +u2; ...)
-EXTENSOR_SIGN = np.array([-1.0, 1.0, -1.0, -1.0, -1.0, -1.0])
 ANGLE_NAMES = {
     "ankle": "dorsiflexion",
     "knee": "flexion",
@@ -79,7 +82,8 @@ class Solution:
         r, u = self.raw.problem.views.split(self.raw.w)
         self.r, self.u = r, u
         self.q = absolute(r)
-        self.p = c.params(self.raw.chosen.stages[-1].contact_width_m)
+        self.p = c.params(self.raw.chosen.stages[-1].contact_width_m)  # LAYOUT only: point-wise functions
+        self.device_u = c.device()  # a profile device's torques per node, sign of u (zeros without one)
         self.body = c.body
         self._derive()
 
@@ -115,6 +119,7 @@ class Solution:
         with np.errstate(divide="ignore", invalid="ignore"):
             self.cop = np.where(self.grf[:, 1] > 1.0, tau_pf / self.grf[:, 1], np.nan)
         self.torque = self.u * EXTENSOR_SIGN
+        self.device_torque = self.device_u * EXTENSOR_SIGN  # extensor positive, as applied (clipped)
 
     def sample(self, name: str) -> np.ndarray:
         """Trajectories by name: t_s, pct, angle_deg:<joint>, velocity_deg_s:<joint>, torque_Nm:<joint>,
@@ -193,8 +198,14 @@ class Solution:
         }
 
     def person_torque(self) -> np.ndarray:
-        """Extensor-positive torques the person supplies (the device supplies the rest)."""
-        return self.torque * (1.0 - assist_shares(self.scenario))
+        """Extensor-positive torques the person supplies (the device supplies the rest): a share device leaves
+        (1 - a) of the torque, a profile device the torque less its own (a joint has one kind or none)."""
+        return self.torque * (1.0 - assist_shares(self.scenario)) - self.device_torque
+
+    def person_effort_by_joint(self) -> np.ndarray:
+        """Per joint, the integral over time of the person's squared torque, N^2 m^2 s (trapezoidal)."""
+        sq = self.person_torque() ** 2
+        return self.h * (sq.sum(axis=0) - 0.5 * (sq[0] + sq[-1]))
 
     def person_effort(self) -> float:
         """Integral over time of the sum of the person's squared joint torques, N^2 m^2 s (trapezoidal)."""
@@ -203,29 +214,56 @@ class Solution:
 
     def assistance(self) -> dict[str, Any] | None:
         """What an assistive device takes over: its torques, the person's, and the reductions against the same
-        scenario without the device (person's peak torque per joint and effort)."""
+        scenario without the device (person's peak torque and effort per joint, and effort in all).
+
+        `kind` is "share" (a constant share of the joint torque), "profile" (a torque profile over the movement
+        with its own limit) or "mixed" (a share at one joint, a profile at the other); `kinds` says which per
+        assisted joint. For a profile: the device's torque as applied (after clipping to limit_Nm), the limit,
+        and saturated_pct, the share of the nodes at which the limit clipped the profile."""
         if not self.scenario.assisted:
             return None
         shares = assist_shares(self.scenario)
+        profiles = profile_at_nodes(self.scenario)
+        kinds = {j: "share" for i, j in enumerate(JOINTS) if shares[i] > 0}
+        kinds.update({j: "profile" for j in profiles})
+        kinds = {j: kinds[j] for j in JOINTS if j in kinds}  # joint order
         person = self.person_torque()
         device = self.torque - person
+        for j in profiles:  # the profile as applied, exactly (not recovered from a difference)
+            device[:, JOINTS.index(j)] = self.device_torque[:, JOINTS.index(j)]
+        effort = self.person_effort_by_joint()
+        used = set(kinds.values())
         out: dict[str, Any] = {
+            "kind": used.pop() if len(used) == 1 else "mixed",
+            "kinds": kinds,
             "share_pct": {j: float(100 * shares[i]) for i, j in enumerate(JOINTS)},
-            "device_torque_Nm": {j: device[:, i].tolist() for i, j in enumerate(JOINTS) if shares[i] > 0},
+            "device_torque_Nm": {j: device[:, i].tolist() for i, j in enumerate(JOINTS) if j in kinds},
             "person_torque_Nm": {j: person[:, i].tolist() for i, j in enumerate(JOINTS)},
             "person_peak_torque_Nm": {j: float(np.abs(person[:, i]).max()) for i, j in enumerate(JOINTS)},
             "device_peak_torque_Nm": {
-                j: float(np.abs(device[:, i]).max()) for i, j in enumerate(JOINTS) if shares[i] > 0
+                j: float(np.abs(device[:, i]).max()) for i, j in enumerate(JOINTS) if j in kinds
             },
             "person_effort_N2m2s": self.person_effort(),
+            "person_effort_by_joint_N2m2s": {j: float(effort[i]) for i, j in enumerate(JOINTS)},
         }
+        if profiles:
+            assert self.scenario.assist_profile is not None
+            limits = self.scenario.assist_profile.joints()
+            out["limit_Nm"] = {j: limits[j].limit_Nm for j in profiles}
+            # clipped where the limit changed the value: |as asked| beyond the limit
+            out["saturated_pct"] = {
+                j: float(100.0 * np.mean(np.abs(asked) > limits[j].limit_Nm))
+                for j, (asked, _) in profiles.items()
+            }
         if self.baseline is not None:
             base = self.baseline
             base_peaks = {j: float(np.abs(base.torque[:, i]).max()) for i, j in enumerate(JOINTS)}
+            base_effort = base.person_effort_by_joint()
             out["unassisted"] = {
                 "scenario_id": base.scenario.scenario_id(),
                 "person_peak_torque_Nm": base_peaks,
                 "person_effort_N2m2s": base.person_effort(),
+                "person_effort_by_joint_N2m2s": {j: float(base_effort[i]) for i, j in enumerate(JOINTS)},
             }
             out["reduction_pct"] = {
                 "person_peak_torque": {
@@ -235,6 +273,10 @@ class Solution:
                     for j in JOINTS
                 },
                 "person_effort": 100.0 * (1.0 - out["person_effort_N2m2s"] / base.person_effort()),
+                "person_effort_by_joint": {
+                    j: 100.0 * (1.0 - effort[i] / base_effort[i]) if base_effort[i] > 0 else 0.0
+                    for i, j in enumerate(JOINTS)
+                },
             }
         return out
 
@@ -325,7 +367,16 @@ class Solution:
 
         n = self.scenario.num_nodes
         fn = interval_function().map(n)
-        a, b, _ = fn(self.q[:-1].T, self.q[1:].T, self.u[:-1].T, self.u[1:].T, np.tile(self.p, (n, 1)).T)
+        d = self.device_u
+        a, b, _ = fn(
+            self.q[:-1].T,
+            self.q[1:].T,
+            self.u[:-1].T,
+            self.u[1:].T,
+            d[:-1].T,
+            d[1:].T,
+            np.tile(self.p, (n, 1)).T,
+        )
         a, b = np.asarray(a), np.asarray(b)
         res = np.hstack([a[:, :1], b[:, :-1] + a[:, 1:], b[:, -1:]]) / self.h
         return float(np.abs(res).max())

@@ -443,7 +443,7 @@ def _multistart(
                     )
                 args: dict[str, Any] = {
                     "x0": w,
-                    "p": cond.params(eps),
+                    "p": cond.nlp_params(eps),
                     "lbx": cond.lbx,
                     "ubx": cond.ubx,
                     "lbg": lbg,

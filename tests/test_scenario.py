@@ -24,8 +24,9 @@ def test_out_of_range_names_field_value_and_range(name):
     assert name in msg and f"{bad:g}" in msg and f"{lo:g} to {hi:g}" in msg
 
 
-@pytest.mark.parametrize("value", [True, "1.8", math.nan, math.inf, -math.inf, None])
+@pytest.mark.parametrize("value", [True, "1.8", math.nan, math.inf, -math.inf, None, 10**400])
 def test_non_numbers_are_rejected(value):
+    # 10**400: a JSON integer beyond the float range (math.isfinite raised on it: a 500 before)
     loc, msg = _message(duration_s=value)
     assert loc == "duration_s" and "duration_s" in msg
 
@@ -57,3 +58,121 @@ def test_model_version_enters_the_id(monkeypatch):
     before = Scenario().scenario_id()
     monkeypatch.setattr(sc, "MODEL_VERSION", "other")
     assert Scenario().scenario_id() != before
+
+
+# The default scenario's id before assist_profile existed (MODEL_VERSION 1.1.0): a new optional field must not
+# move any existing scenario's cache key.
+DEFAULT_ID = "7a7b177a24273726fda9f3793c92144c741aa883779ee45ece39be1893677a8e"
+KNEE_PROFILE = {"knee": {"points": [[0, 0], [20, 40], [60, 40], [100, 0]], "limit_Nm": 30}}
+
+
+def test_assist_profile_leaves_existing_ids_alone():
+    assert Scenario().scenario_id() == DEFAULT_ID
+    assert "assist_profile" not in Scenario().canonical()
+    # null, and an object naming no joint, are no device: the same scenario
+    for none in (None, {}, {"knee": None, "hip": None}):
+        assert Scenario(assist_profile=none).scenario_id() == DEFAULT_ID
+    s = Scenario(assist_profile=KNEE_PROFILE)
+    assert s.scenario_id() != DEFAULT_ID and s.assisted
+    assert s.canonical()["assist_profile"] == {
+        "knee": {"points": [[0.0, 0.0], [20.0, 40.0], [60.0, 40.0], [100.0, 0.0]], "limit_Nm": 30.0}
+    }
+    # the canonical form is a scenario again, with the same id; so is a changed copy's
+    assert Scenario(**s.canonical()).scenario_id() == s.scenario_id()
+    assert s.with_changes(label="x").scenario_id() == s.scenario_id()
+    assert s.with_changes(assist_profile=None).scenario_id() == DEFAULT_ID
+    other = {"knee": dict(KNEE_PROFILE["knee"], limit_Nm=31)}
+    assert Scenario(assist_profile=other).scenario_id() != s.scenario_id()
+
+
+def _profile_message(profile, **fields):
+    with pytest.raises(ValidationError) as info:
+        Scenario(assist_profile=profile, **fields)
+    err = info.value.errors()[0]
+    return err["loc"], err["msg"].removeprefix("Value error, ")
+
+
+def _knee(points=((0, 0), (20, 40), (60, 40), (100, 0)), limit=30, **extra):
+    return {"knee": {"points": [list(p) for p in points], "limit_Nm": limit, **extra}}
+
+
+@pytest.mark.parametrize(
+    "profile, message",
+    [
+        (
+            _knee(points=[(0, 0), (20, 40), (30, 250)]),
+            "assist_profile.knee.points.2 = [30, 250]: torque_Nm 250 is outside the allowed range -200 to 200 N m",
+        ),
+        (
+            {"hip": {"points": [[0, 0], [120, 40]], "limit_Nm": 30}},
+            "assist_profile.hip.points.1 = [120, 40]: pct 120 is outside the allowed range 0 to 100 %",
+        ),
+        (
+            _knee(points=[(0, 0), (20, 40), (20, 10)]),
+            "assist_profile.knee.points.2 = [20, 10]: pct 20 must be greater than the previous point's 20 "
+            "(strictly increasing, 0 to 100 %)",
+        ),
+        (_knee(points=[(0, 0)]), "assist_profile.knee.points has 1 point; allowed 2 to 21"),
+        (
+            _knee(points=[(k, 0) for k in range(22)]),
+            "assist_profile.knee.points has 22 points; allowed 2 to 21",
+        ),
+        (
+            _knee(limit=0),
+            "assist_profile.knee.limit_Nm = 0 is outside the allowed range above 0 up to 200 N m",
+        ),
+        (
+            _knee(limit=250),
+            "assist_profile.knee.limit_Nm = 250 is outside the allowed range above 0 up to 200 N m",
+        ),
+        (
+            _knee(limit=True),
+            "assist_profile.knee.limit_Nm must be a number (above 0 up to 200 N m), got bool",
+        ),
+        (_knee(points=[(0, "1"), (1, 2)]), "assist_profile.knee.points.0: torque_Nm must be a number"),
+        (
+            _knee(points=[(0, math.nan), (1, 2)]),
+            "assist_profile.knee.points.0: torque_Nm = nan is not a finite",
+        ),
+        (_knee(points=[(0, 1, 2), (1, 2)]), "assist_profile.knee.points.0 must be a pair [pct, torque_Nm]"),
+        (
+            _knee(points=[(0, 10**400), (1, 2)]),
+            "assist_profile.knee.points.0: torque_Nm = 1000000000",  # beyond the float range
+        ),
+        (_knee(gain=2), "assist_profile.knee.gain is not a profile field; allowed: points, limit_Nm"),
+        ({"knee": {"points": [[0, 0], [1, 1]]}}, "assist_profile.knee.limit_Nm is required"),
+        (
+            {"ankle": _knee()["knee"]},
+            "assist_profile.ankle is not a joint a device can assist; allowed: knee, hip",
+        ),
+        ({"knee": 5}, "assist_profile.knee must be an object {points, limit_Nm} or null"),
+        ([1, 2], "assist_profile must be an object with a profile per joint (knee, hip) or null"),
+    ],
+)
+def test_assist_profile_messages_name_field_value_and_range(profile, message):
+    loc, msg = _profile_message(profile)
+    assert loc == ("assist_profile",)
+    assert msg.startswith(message), msg
+
+
+def test_a_joint_has_a_share_or_a_profile_not_both():
+    _, msg = _profile_message(KNEE_PROFILE, assist_knee_pct=30)
+    assert msg.startswith("assist_knee_pct = 30 and assist_profile.knee both assist the knee"), msg
+    # a share at one joint and a profile at the other is allowed
+    assert Scenario(assist_profile=KNEE_PROFILE, assist_hip_pct=30).assisted
+
+
+def test_assist_profile_is_documented_in_the_schema():
+    schema = Scenario.model_json_schema()
+    prop = schema["properties"]["assist_profile"]
+    assert "extensor positive" in prop["description"] and "held" in prop["description"]
+    joint = schema["$defs"]["JointProfile"]
+    assert (
+        joint["additionalProperties"] is False
+        and schema["$defs"]["AssistProfile"]["additionalProperties"] is False
+    )
+    points = joint["properties"]["points"]
+    assert (points["minItems"], points["maxItems"]) == (2, 21)
+    pct, torque = points["items"]["prefixItems"]
+    assert (pct["minimum"], pct["maximum"], torque["minimum"], torque["maximum"]) == (0, 100, -200, 200)
+    assert joint["properties"]["limit_Nm"]["exclusiveMinimum"] == 0

@@ -27,7 +27,24 @@ def _add_scenario_flags(parser: argparse.ArgumentParser) -> None:
             default=None,
             help=f"{lo:g} to {hi:g} {unit} (default {shown})".replace("  ", " "),
         )
+    parser.add_argument(
+        "--assist-profile",
+        dest="assist_profile",
+        type=_json_object,
+        default=None,
+        metavar="JSON",
+        help='a device playing a torque profile, e.g. \'{"knee": {"points": [[0, 0], [20, 40], [60, 40], '
+        '[100, 0]], "limit_Nm": 30}}\' (pct of the movement, N m extensor positive; default none)',
+    )
     parser.add_argument("--label", default=None, help="a name for the result (at most 80 characters)")
+
+
+def _json_object(text: str) -> Any:
+    """argparse type of --assist-profile: JSON text; the scenario checks what it says."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"not valid JSON ({exc})") from exc
 
 
 def _summary(result: dict[str, Any]) -> str:
@@ -61,13 +78,27 @@ def _summary(result: dict[str, Any]) -> str:
         f"objective {solver['objective']:.1f}, spread {100 * solver['strategy']['objective_spread']:.1f} %, "
         f"{solver['wall_time_s']:.2f} s",
     ]
+    assist = result.get("assistance")
+    if assist:
+        for joint, kind in assist["kinds"].items():
+            line = f"device at the {joint} ({kind}): person's peak {assist['person_peak_torque_Nm'][joint]:.1f} N m"
+            if "reduction_pct" in assist:
+                red = assist["reduction_pct"]
+                line += (
+                    f", {red['person_peak_torque'][joint]:.1f} % below unassisted; person's {joint} effort "
+                    f"{red['person_effort_by_joint'][joint]:.1f} % lower"
+                )
+            if kind == "profile":
+                line += f"; limit {assist['limit_Nm'][joint]:g} N m, saturated {assist['saturated_pct'][joint]:.0f} %"
+            lines.append(line)
     return "\n".join(lines)
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
-    fields = {name: getattr(args, name) for name in (*RANGES, "label") if getattr(args, name) is not None}
+    names = (*RANGES, "assist_profile", "label")
+    fields = {name: getattr(args, name) for name in names if getattr(args, name) is not None}
     try:
         scenario = Scenario.model_validate(fields)
     except ValidationError as exc:

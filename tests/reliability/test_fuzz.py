@@ -9,6 +9,7 @@ which a fuzzer reads as a hang; tests/service covers the stream.
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -19,6 +20,7 @@ from tests.reliability.conftest import Procs
 
 pytestmark = pytest.mark.slow
 CONFIG = Path(__file__).with_name("schemathesis.toml")
+HOOKS = Path(__file__).with_name("schemathesis_hooks.py")  # the rules JSON Schema cannot state
 BUDGET_S = 60
 
 
@@ -41,7 +43,8 @@ def test_schemathesis_finds_no_server_error_and_no_schema_mismatch(procs: Procs,
         "--no-color",
         "--report", "junit", "--report-dir", str(tmp_path / "report"),
     ]  # fmt: skip
-    proc = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=BUDGET_S + 90)
+    env = dict(os.environ, SCHEMATHESIS_HOOKS=str(HOOKS))
+    proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=BUDGET_S + 90)
     out = proc.stdout + proc.stderr
     assert proc.returncode == 0, out[-8000:]
     assert "Test cases:" in out
