@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, model_validator
 
 from app.schemas import ScenarioCreate, SolveErrorPublic, SolveStatus
 from solver.scenario import LABEL_MAX_CHARS
@@ -105,7 +105,7 @@ class StudyCreate(BaseModel):
     label: str | None = Field(
         None, max_length=LABEL_MAX_CHARS, description="a name for the study (not in its id)"
     )
-    warm_start: bool = Field(
+    warm_start: StrictBool = Field(
         True,
         description="start each point from its neighbour's optimum, chained outward from the middle point "
         "(which gets the full strategy); seeded points are cached under ids naming their seed. false: every "
