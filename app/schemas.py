@@ -76,9 +76,11 @@ class SolvePublic(BaseModel):
             "the result (finished only): time_s, time_pct; per joint angle_deg (anatomical: flexion positive, "
             "ankle dorsiflexion positive), angular_velocity_deg_s, torque_Nm (extensor positive), "
             "torque_Nm_per_kg; link_angle_deg; com_m {x, y}; seat_force_N/_bw and grf_N/_bw {x, y}; cop_x_m; "
-            "phases {seat_off, max_dorsiflexion, end_of_extension: {t_s, pct}}; peaks; solver {status, "
-            "iterations, objective, max_dynamics_residual_Nm, wall_time_s, casadi_version, ipopt_version, "
-            "model_version}; scenario; scenario_id; label"
+            "phases {seat_off, max_dorsiflexion, end_of_extension: {t_s, pct}}; peaks; assistance (assisted "
+            "scenarios); solver {status, iterations, iterations_total (every IPOPT iteration of this solve), "
+            "objective, max_dynamics_residual_Nm, wall_time_s, casadi_version, ipopt_version, model_version}; "
+            "scenario; scenario_id; solve_id (differs from scenario_id for a study point warm-started from a "
+            "neighbour); warm_start {seed_id, used, reason} or null; label"
         ),
     )
     links: SolveLinksPublic
