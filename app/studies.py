@@ -6,13 +6,14 @@ its id is sha256 over the canonical definition (base scenario with the swept fie
 values, model version, solver settings), so the same study always gets the same id. Per-point summaries of finished
 points are cached in the hash `sts:study:{id}:summary` (solve id -> JSON), results never change under their id.
 
-Warm starts (`warm_start`, on by default): the point at the middle of the sweep (the anchor) gets the full
-strategy under its plain scenario id, shared with POST /solves; every other point is warm-started from its
-neighbour one step nearer the anchor (along the second swept field first, then the first), waits for it through an
-RQ dependency, and is cached under an id naming that seed (`store.seeded_solve_id`). The seed of each point is a
-function of the study alone, not of what happened to be finished, so a study always gives the same answers; and a
-plain scenario id keeps meaning the full strategy's answer (a seeded optimum can lie in another basin). Points are
-submitted parents first.
+Warm starts (`warm_start`, on by default) where they help, that is along every swept field but those in
+`FRESH_FIELDS`: the point at the middle of the sweep (the anchor) gets the full strategy under its plain scenario
+id, shared with POST /solves; every other point is warm-started from its neighbour one step nearer the anchor
+(along the last swept field that allows it), waits for it through an RQ dependency, and is cached under an id
+naming that seed (`store.seeded_solve_id`). A point that can only step along a fresh field is an anchor itself.
+The seed of each point is a function of the study alone, not of what happened to be finished, so a study always
+gives the same answers; and a plain scenario id keeps meaning the full strategy's answer (a seeded optimum can lie
+in another basin). Points are submitted parents first.
 """
 
 from __future__ import annotations
@@ -38,6 +39,10 @@ from solver.version import MODEL_VERSION, SOLVER_SETTINGS
 from worker import store
 
 API_PREFIX = "/api/v1"
+# Swept fields along which a warm start does not pay: a lower or higher seat moves the fixed start pose, and over
+# 100 nodes 3 of 4 warm starts were abandoned, costing more than they saved (0.93 x the time of fresh solves; every
+# other field 1.3-6 x faster; bench/study_warm.py, bench/RESULTS.md).
+FRESH_FIELDS = frozenset({"seat_height_pct"})
 
 
 def study_key(study_id: str) -> str:
@@ -182,11 +187,12 @@ def plan(body: StudyCreate) -> Plan:
         "model_version": MODEL_VERSION,
         "solver": SOLVER_SETTINGS,
     }
-    if body.warm_start:  # only then: a study without warm starts keeps the id it had before they existed
-        definition["warm_start"] = True
+    seeded = [body.warm_start and f not in FRESH_FIELDS for f in swept]
+    if any(seeded):  # only then: a study of fresh solves keeps the id it had before warm starts existed
+        definition["warm_start"] = [f for f, on in zip(swept, seeded, strict=True) if on]
     sid = hashlib.sha256(json.dumps(definition, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
-    parents = seed_parents([len(vals) for _, vals in axes])
-    return Plan(sid, label, base_canon, sweep, points, scenarios, body.warm_start, parents)
+    parents = seed_parents([len(vals) for _, vals in axes], seeded)
+    return Plan(sid, label, base_canon, sweep, points, scenarios, any(seeded), parents)
 
 
 def _jsonable(v: Any) -> bool:
@@ -198,11 +204,14 @@ def _jsonable(v: Any) -> bool:
 
 
 # --- warm start: each point's seed, from the study's shape alone ----------------------------------------------
-def seed_parents(shape: list[int]) -> list[int | None]:
-    """For each point (row-major over the axes, as itertools.product), the index of its seed; None for the anchor.
+def seed_parents(shape: list[int], seeded: list[bool] | None = None) -> list[int | None]:
+    """For each point (row-major over the axes, as itertools.product), the index of its seed; None for an anchor.
 
     The anchor is the middle of every axis (the lower middle for an even count); a point steps one value toward
-    it along the last axis that differs, so chains run outward from the anchor and finish in parallel."""
+    it along the last axis that differs and may be seeded along (`seeded`, default all), so chains run outward
+    from the anchor and finish in parallel. A point differing from the middle only along unseeded axes is an
+    anchor too (a fresh solve)."""
+    seeded = seeded if seeded is not None else [True] * len(shape)
     centre = [(n - 1) // 2 for n in shape]
     strides = [1] * len(shape)
     for a in range(len(shape) - 2, -1, -1):
@@ -211,7 +220,7 @@ def seed_parents(shape: list[int]) -> list[int | None]:
     for idx in itertools.product(*(range(n) for n in shape)):
         parent: int | None = None
         for a in range(len(shape) - 1, -1, -1):
-            if idx[a] != centre[a]:
+            if idx[a] != centre[a] and seeded[a]:
                 step = 1 if idx[a] < centre[a] else -1
                 moved = list(idx)
                 moved[a] += step
@@ -252,7 +261,7 @@ def create(
 ) -> dict[str, Any]:
     """Store the study (first definition wins; the same study again keeps its record) and submit every point."""
     p = plan(body)
-    parents: list[int | None] = p.parents if p.warm_start else [None] * len(p.points)
+    parents = p.parents
     ids = [""] * len(parents)
     for i in submission_order(parents):  # a seeded id names its seed's id: resolve them anchor-outward
         parent = parents[i]

@@ -108,8 +108,9 @@ class StudyCreate(BaseModel):
     warm_start: StrictBool = Field(
         True,
         description="start each point from its neighbour's optimum, chained outward from the middle point "
-        "(which gets the full strategy); seeded points are cached under ids naming their seed. false: every "
-        "point is an independent solve under its plain scenario id",
+        "(which gets the full strategy), along every swept field but seat_height_pct (where fresh solves are "
+        "faster); seeded points are cached under ids naming their seed. false: every point is an independent "
+        "solve under its plain scenario id",
     )
 
     @model_validator(mode="after")

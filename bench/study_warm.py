@@ -2,6 +2,7 @@
 
     python bench/study_warm.py                 # four 5-point sweeps at 100 nodes, one worker (about 2 min)
     python bench/study_warm.py --workers 2 --nodes 50
+    python bench/study_warm.py --more          # knee strength, body mass and height, knee assistance share
 
 For each sweep the same study is posted twice, without warm starts (`"warm_start": false`: independent solves)
 and with them (the default: chained outward from the middle point), on an emptied Redis each time so that nothing
@@ -33,6 +34,12 @@ SWEEPS = {
     "trunk_flexion_deg": [0.0, 10.0, 20.0, 30.0, 40.0],
     "seat_height_pct": [70.0, 85.0, 100.0, 115.0, 130.0],
 }
+MORE_SWEEPS = {
+    "knee_strength_pct": [40.0, 55.0, 70.0, 85.0, 100.0],
+    "body_mass_kg": [50.0, 65.0, 80.0, 95.0, 110.0],
+    "body_height_m": [1.5, 1.6, 1.7, 1.8, 1.9],
+    "assist_knee_pct": [0.0, 15.0, 30.0, 45.0, 60.0],
+}
 
 
 def run_study(c: httpx.Client, body: dict) -> tuple[float, dict]:
@@ -58,7 +65,9 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--nodes", type=int, default=100)
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--more", action="store_true", help="the other sweepable fields instead (about 2 min)")
     args = ap.parse_args()
+    sweeps = MORE_SWEEPS if args.more else SWEEPS
     with service(args.workers) as (base, redis_url), httpx.Client(base_url=base, timeout=30) as c:
         db = redis.Redis.from_url(redis_url)
         print(f"{args.nodes} nodes, {args.workers} worker(s)")
@@ -67,7 +76,7 @@ def main() -> None:
             f"{'time x':>8}{'iters x':>8}{'dJ % (min..max)':>18}"
         )
         tot = {"cold_s": 0.0, "warm_s": 0.0, "cold_it": 0, "warm_it": 0}
-        for field, values in SWEEPS.items():
+        for field, values in sweeps.items():
             body = {"base": {"num_nodes": args.nodes}, "sweep": [{"field": field, "values": values}]}
             figures = {}
             for warm in (False, True):

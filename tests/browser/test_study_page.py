@@ -1,4 +1,4 @@
-"""The study page in real headless Chromium: a sweep over the seat height, its progress, its curves."""
+"""The study page in real headless Chromium: a sweep over the duration, its progress, its curves."""
 
 from __future__ import annotations
 
@@ -7,14 +7,15 @@ from .conftest import NODES
 HTML_LABEL = '<img src=x onerror="window.__xss=1"><b>seat</b>'
 
 
-def test_a_seat_height_study_from_the_page(page, app_server, screenshots):
+def test_a_duration_study_from_the_page(page, app_server, screenshots):
     page.goto("/")
     assert page.locator("header nav a[href='/study']").count() == 1
     page.goto("/study")
     page.wait_for_selector("body[data-form='ready']")
     assert page.input_value("#sweep-field") == "seat_height_pct"
-    page.fill("#sweep-start", "70")
-    page.fill("#sweep-stop", "130")
+    page.select_option("#sweep-field", "duration_s")
+    page.fill("#sweep-start", "1.3")
+    page.fill("#sweep-stop", "2.3")
     page.fill("#sweep-num", "3")
     page.fill("#base-nodes", str(NODES))
     page.fill("#study-label", HTML_LABEL)
@@ -25,7 +26,7 @@ def test_a_seat_height_study_from_the_page(page, app_server, screenshots):
     assert page.locator("#points li").count() == 3
     assert page.is_checked("#warm-start")  # on by default: the ends start from the middle point
     items = page.locator("#points li").all_inner_texts()
-    assert "starts from 100" in items[0] and "starts from 100" in items[2] and "starts from" not in items[1]
+    assert "starts from 1.8" in items[0] and "starts from 1.8" in items[2] and "starts from" not in items[1]
     traces = page.eval_on_selector("[data-figure='peak_grf']", "gd => gd.data.map(t => t.x.length)")
     assert traces == [3]
     assert page.locator("[data-figure='peak_torque_Nm'] .scatterlayer .trace").count() == 6

@@ -99,40 +99,51 @@ def _iterations(study: dict, field: str, client: httpx.Client) -> dict[float, in
     return out
 
 
-def test_points_start_from_their_neighbour_under_ids_naming_it(seat_study, sclient: httpx.Client):
-    pts = seat_study["points"]
-    for i, seed in ((0, 1), (1, 2), (3, 2), (4, 3)):  # chains outward from the middle
-        assert pts[i]["seed_id"] == pts[seed]["solve_id"], pts
+@pytest.fixture(scope="module")
+def duration_studies(study_api) -> dict[bool, dict]:
+    """The same 3-point duration sweep without and with warm starts, both finished."""
+    body = {"base": {"num_nodes": STUDY_NODES}, "sweep": [{"field": "duration_s", "values": [1.3, 1.8, 2.3]}]}
+    out = {}
+    with study_api.client(timeout=60) as c:
+        for warm in (False, True):
+            r = c.post("/api/v1/studies", json={**body, "warm_start": warm})
+            assert r.status_code in (200, 202), r.text
+            out[warm] = wait_study(c, r.json()["id"])
+            assert out[warm]["status"] == "finished", out[warm]["points"]
+    return out
+
+
+def test_the_seat_height_is_swept_with_fresh_solves(seat_study):
+    assert all(p["seed_id"] is None for p in seat_study["points"])
+    assert all(s["warm_started"] is None for s in seat_study["summary"]["points"])
+
+
+def test_points_start_from_their_neighbour_under_ids_naming_it(duration_studies, sclient: httpx.Client):
+    pts = duration_studies[True]["points"]
+    assert pts[1]["seed_id"] is None  # the middle point anchors the chains: the full strategy, plain id
+    for i in (0, 2):
+        assert pts[i]["seed_id"] == pts[1]["solve_id"], pts
         body = sclient.get(f"/api/v1/solves/{pts[i]['solve_id']}").json()
         res = body["result"]
         assert res["solve_id"] == body["id"] == pts[i]["solve_id"]
-        assert res["warm_start"]["seed_id"] == pts[seed]["solve_id"]
+        assert res["warm_start"]["seed_id"] == pts[1]["solve_id"]
         # cached under an id naming the seed: the plain scenario id keeps meaning the full strategy's answer
         assert res["scenario_id"] != pts[i]["solve_id"]
-        assert sclient.get(f"/api/v1/solves/{res['scenario_id']}").status_code == 404
-    used = [s["warm_started"] for s in seat_study["summary"]["points"]]
-    assert used.count(None) == 1, used  # only the anchor was not seeded
+        assert res["scenario_id"] == duration_studies[False]["points"][i]["solve_id"]
+    used = [s["warm_started"] for s in duration_studies[True]["summary"]["points"]]
+    assert used == [True, None, True], used
 
 
-def test_warm_starts_cut_iterations_against_the_same_study_without_them(sclient: httpx.Client):
-    durations = [1.3, 1.8, 2.3]
-    body = {"base": {"num_nodes": STUDY_NODES}, "sweep": [{"field": "duration_s", "values": durations}]}
-    out = {}
-    for warm in (False, True):
-        r = sclient.post("/api/v1/studies", json={**body, "warm_start": warm})
-        assert r.status_code in (200, 202), r.text
-        out[warm] = wait_study(sclient, r.json()["id"])
-        assert out[warm]["status"] == "finished", out[warm]["points"]
-    cold, warm_study = out[False], out[True]
+def test_warm_starts_cut_iterations_against_the_same_study_without_them(duration_studies, sclient: httpx.Client):
+    cold, warm_study = duration_studies[False], duration_studies[True]
     assert all(p["seed_id"] is None for p in cold["points"])
     assert cold["points"][1]["solve_id"] == warm_study["points"][1]["solve_id"]  # the anchor is shared
     warm_it = _iterations(warm_study, "duration_s", sclient)
     cold_it = _iterations(cold, "duration_s", sclient)
     print("IPOPT iterations per duration, warm-started:", warm_it, "independent:", cold_it)
     seeded = [1.3, 2.3]
-    # all iterations count, an abandoned warm start's too; measured 33 against about 500
+    # all iterations count, an abandoned warm start's too; measured 33 against about 1000
     assert sum(warm_it[d] for d in seeded) < 0.5 * sum(cold_it[d] for d in seeded), (warm_it, cold_it)
-    assert all(s["warm_started"] for s in warm_study["summary"]["points"] if s["values"]["duration_s"] != 1.8)
 
 
 def test_a_point_whose_seed_left_no_optimum_gets_the_full_strategy(study_redis, sclient: httpx.Client):

@@ -188,6 +188,9 @@ def test_seeds_chain_outward_from_the_middle_point():
     assert studies.seed_parents([1]) == [None]
     # 3 x 3, row-major: the centre (4) anchors its row (3, 5); every other point steps along the second axis
     assert studies.seed_parents([3, 3]) == [1, 4, 1, 4, None, 4, 7, 4, 7]
+    # the second axis fresh (a seat height): each column's middle is an anchor, chains run along the first axis
+    assert studies.seed_parents([3, 3], [True, False]) == [3, 4, 5, None, None, None, 3, 4, 5]
+    assert studies.seed_parents([5], [False]) == [None] * 5
     for shape in ([5], [4], [3, 3], [2, 5], [7, 1]):
         parents = studies.seed_parents(shape)
         order = studies.submission_order(parents)
@@ -199,13 +202,20 @@ def test_seeds_chain_outward_from_the_middle_point():
         assert sum(p is None for p in parents) == 1
 
 
-def test_seeded_points_get_ids_naming_their_seed_and_the_anchor_its_plain_id():
-    body = {"base": {"num_nodes": 50}, "sweep": [{"field": "seat_height_pct", "values": [70, 85, 100]}]}
+def test_warm_starts_only_along_fields_where_they_help():
+    body = {"base": {"num_nodes": 50}, "sweep": [{"field": "duration_s", "values": [1.3, 1.8, 2.3]}]}
     warm = _plan(body)
     cold = _plan({**body, "warm_start": False})
-    assert warm.id != cold.id and warm.parents == [1, None, 1]
+    assert warm.id != cold.id and warm.parents == [1, None, 1] and warm.warm_start
+    assert cold.parents == [None] * 3 and not cold.warm_start
     # without warm starts the study id is the one it had before they existed (no warm_start key in it)
     assert cold.id == _plan_id_without_warm_start_key(cold)
+    # the seat height is swept with fresh solves either way (measured: warm starts cost more than they save there)
+    assert "seat_height_pct" in studies.FRESH_FIELDS
+    seat = {"base": {"num_nodes": 50}, "sweep": [{"field": "seat_height_pct", "values": [70, 100, 130]}]}
+    assert _plan(seat).parents == [None] * 3 and _plan(seat).id == _plan({**seat, "warm_start": False}).id
+    both = _plan({**seat, "sweep": seat["sweep"] + [{"field": "duration_s", "values": [1.3, 1.8]}]})
+    assert both.parents == [None, 0, None, 2, None, 4]  # each seat height anchors its own duration chain
 
 
 def _plan_id_without_warm_start_key(p: studies.Plan) -> str:
