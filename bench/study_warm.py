@@ -98,7 +98,8 @@ def main() -> None:
             ]
             print(
                 f"{field:<20}{cold_s:>14.2f}{cold_it:>7}{warm_s:>9.2f}{warm_it:>7}{kept:>3}/{len(seeded)}"
-                f"{cold_s / warm_s:>8.2f}{cold_it / warm_it:>8.2f}{min(dj):>+9.2f}..{max(dj):+.2f}"
+                f"{cold_s / warm_s:>8.2f}{cold_it / warm_it:>8.2f}"
+                + (f"{min(dj):>+9.2f}..{max(dj):+.2f}" if dj else "   (fresh solves: FRESH_FIELDS)")
             )
             tot["cold_s"] += cold_s
             tot["warm_s"] += warm_s
