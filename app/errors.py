@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from typing import Any
 
 import redis.exceptions
@@ -76,6 +77,21 @@ def _json_safe(v: Any) -> Any:
     return repr(v)
 
 
+# A validator message that opens with the dotted place it is about ("assist_profile.knee.points.2 = ...",
+# "assist_knee_pct = 30 and ...", "sweep: ..."): that place is the error's field, finer than pydantic's loc.
+_LEADING_FIELD = re.compile(r"([a-z_][a-z0-9_]*(?:\.[A-Za-z0-9_]+)*)(?=:| =| is | must )")
+
+
+def _finer_field(field: str, msg: str) -> str:
+    m = _LEADING_FIELD.match(msg)
+    if m is None:
+        return field
+    named = m.group(1)
+    if field == "body" or named.startswith(field + "."):
+        return named
+    return field
+
+
 def field_errors(errors: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """pydantic/FastAPI errors -> [{field, message, value}], messages reused from the Scenario validators."""
     out = []
@@ -96,8 +112,11 @@ def field_errors(errors: list[dict[str, Any]]) -> list[dict[str, Any]]:
             value = None
         elif kind == "model_attributes_type" or (kind or "").endswith("_type") and field == "body":
             msg = f"the body must be a JSON object of scenario fields, got {type(value).__name__}"
+        elif kind in ("bool_type", "bool_parsing"):
+            msg = f"{field} must be true or false, got {json.dumps(_json_safe(value))}"
         elif not msg.startswith(field) and field != "body":
             msg = f"{field}: {msg}"
+        field = _finer_field(field, msg)
         out.append({"field": field, "message": msg, "value": _json_safe(value)})
     return out
 

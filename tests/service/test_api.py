@@ -145,6 +145,16 @@ def test_twenty_concurrent_identical_submissions_make_one_job(api, rconn):
         (b'{"duration_s": NaN}', "duration_s", ["nan", "finite", "0.8 to 4"]),
         (b'{"body_mass_kg": Infinity}', "body_mass_kg", ["inf", "finite", "30 to 200"]),
         ({"label": "x" * 81}, "label", ["81", "80"]),
+        (
+            {"assist_profile": {"knee": {"points": [[0, 10], [100, 300]], "limit_Nm": 20}}},
+            "assist_profile.knee.points.1",
+            ["300", "-200 to 200 N m"],
+        ),
+        (
+            {"assist_knee_pct": 30, "assist_profile": {"knee": {"points": [[0, 10], [100, 10]], "limit_Nm": 20}}},
+            "assist_knee_pct",
+            ["30", "assist_profile.knee", "either a share or a profile"],
+        ),
         (b"[1, 2]", "body", ["JSON object"]),
         (b'{"duration_s": ', "body", ["not valid JSON"]),
     ],

@@ -64,3 +64,21 @@ def test_field_errors_strip_the_pydantic_prefix_and_keep_non_finite_values_json_
     assert errs == [{"field": "duration_s", "value": "NaN",
                      "message": "duration_s = nan is not a finite number; allowed 0.8 to 4 s"}]
     json.dumps(errs, allow_nan=False)
+
+
+def test_field_errors_name_the_finest_place_and_booleans_say_what_is_allowed():
+    from app.errors import field_errors
+
+    nested = "assist_profile.knee.points.1 = [100, 300]: torque_Nm 300 is outside the allowed range -200 to 200 N m"
+    conflict = "assist_knee_pct = 30 and assist_profile.knee both assist the knee; set one of them"
+    errs = field_errors(
+        [
+            {"loc": ("body", "assist_profile"), "type": "value_error", "input": {}, "msg": f"Value error, {nested}"},
+            {"loc": ("body",), "type": "value_error", "input": {}, "msg": f"Value error, {conflict}"},
+            {"loc": ("body", "warm_start"), "type": "bool_type", "input": "yes", "msg": "Input should be ..."},
+            {"loc": ("body", "sweep", 0), "type": "value_error", "input": {}, "msg": "Value error, duration_s: x"},
+        ]
+    )
+    assert [e["field"] for e in errs] == ["assist_profile.knee.points.1", "assist_knee_pct", "warm_start", "sweep.0"]
+    assert errs[0]["message"] == nested and errs[1]["message"] == conflict
+    assert errs[2]["message"] == 'warm_start must be true or false, got "yes"'

@@ -192,6 +192,12 @@ def test_unknown_study_is_404_and_invalid_studies_are_422(sclient: httpx.Client)
         },
     )
     assert r.status_code == 422 and "at most 50" in r.json()["errors"][0]["message"]
+    r = sclient.post("/api/v1/studies", json={"sweep": [{"field": "duration_s", "values": [1.3]}], "warm_start": "yes"})
+    assert r.status_code == 422 and r.json()["errors"][0] == {
+        "field": "warm_start",
+        "message": 'warm_start must be true or false, got "yes"',
+        "value": "yes",
+    }
 
 
 def test_actuators_match_a_hand_computation_from_the_result(seat_study, sclient: httpx.Client):
