@@ -25,7 +25,8 @@ def _add_scenario_flags(parser: argparse.ArgumentParser) -> None:
             dest=name,
             type=kind,
             default=None,
-            help=f"{lo:g} to {hi:g} {unit} (default {shown})".replace("  ", " "),
+            # argparse %-formats help text: a literal % (the unit "% of knee height") must be doubled
+            help=f"{lo:g} to {hi:g} {unit} (default {shown})".replace("  ", " ").replace("%", "%%"),
         )
     parser.add_argument(
         "--assist-profile",

@@ -1,0 +1,40 @@
+"""Every `sts` subcommand answers --help (issue 12: `sts solve --help` crashed on the "%" of a unit)."""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from solver.scenario import RANGES
+from worker.cli import build_parser
+
+
+def _subcommands() -> list[str]:
+    parser = build_parser()
+    actions = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    return sorted(actions[0].choices)
+
+
+def test_the_subcommands_are_found() -> None:
+    assert {"solve", "serve", "worker"} <= set(_subcommands())
+
+
+@pytest.mark.parametrize(
+    "command", [[], *[[name] for name in _subcommands()]], ids=lambda c: c[0] if c else "sts"
+)
+def test_help_runs_and_lists_every_flag(command: list[str]) -> None:
+    sts = shutil.which("sts")
+    argv = [sts] if sts else [sys.executable, "-m", "worker.cli"]
+    run = subprocess.run([*argv, *command, "--help"], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    assert run.stderr == ""
+    assert "usage: sts" in run.stdout
+    if command == ["solve"]:
+        for name in RANGES:
+            assert "--" + name.replace("_", "-") in run.stdout
+        # the unit with its percent sign is printed as written, once per percent field
+        assert "65 to 140 % of knee height" in " ".join(run.stdout.split())
