@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import argparse
-import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 from solver.scenario import RANGES
 from worker.cli import build_parser
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def _subcommands() -> list[str]:
@@ -27,9 +29,9 @@ def test_the_subcommands_are_found() -> None:
     "command", [[], *[[name] for name in _subcommands()]], ids=lambda c: c[0] if c else "sts"
 )
 def test_help_runs_and_lists_every_flag(command: list[str]) -> None:
-    sts = shutil.which("sts")
-    argv = [sts] if sts else [sys.executable, "-m", "worker.cli"]
-    run = subprocess.run([*argv, *command, "--help"], capture_output=True, text=True, timeout=60)
+    # this checkout's code (an installed `sts` may belong to another checkout of the project)
+    argv = [sys.executable, "-m", "worker.cli"]
+    run = subprocess.run([*argv, *command, "--help"], capture_output=True, text=True, timeout=60, cwd=ROOT)
     assert run.returncode == 0, run.stderr
     assert run.stderr == ""
     assert "usage: sts" in run.stdout
