@@ -7,7 +7,7 @@ from functools import lru_cache
 from pydantic import Field, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from worker.store import DEFAULT_REDIS_URL, QUEUE_NAME
+from worker.store import DEFAULT_REDIS_URL, QUEUE_NAME, RESULT_TTL_S
 
 
 class Settings(BaseSettings):
@@ -44,8 +44,20 @@ class Settings(BaseSettings):
     # Access. STS_API_KEYS: comma-separated keys; when set, every /api/v1 route but /health needs X-API-Key.
     api_keys: str = Field("", description="comma-separated API keys; empty = the REST API is open")
     rate_limit_per_min: int = Field(
-        120, ge=0, description="submissions (not cache hits) per client per minute; 0 = no limit"
+        120,
+        ge=0,
+        description="new solves (not cache hits) per client per minute, a study counting its new points, "
+        "sensitivity and convergence requests one each; 0 = no limit",
     )
+    client_max_queued_jobs: int = Field(
+        100, ge=0, description="jobs one client's requests created that are queued or running; 0 = no cap"
+    )
+    max_queued_jobs: int = Field(
+        2000, ge=0, description="jobs waiting (queued, deferred, scheduled) in the whole service; 0 = no cap"
+    )
+    # Retention: results and their seeds (worker), labels, study records and summaries (API) expire after this;
+    # with Redis' maxmemory-policy volatile-lru only such keys are evicted, never the queue or a queued job.
+    result_ttl_s: int = Field(RESULT_TTL_S, ge=0, description="0 = never expire")
 
     @property
     def api_key_set(self) -> frozenset[str]:

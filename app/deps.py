@@ -1,4 +1,4 @@
-"""Dependencies as Annotated aliases: SettingsDep, RedisDep, SolveIdPath."""
+"""Dependencies as Annotated aliases: SettingsDep, RedisDep, ClientDep, SolveIdPath."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from fastapi import Depends, Path, Request
 from redis import Redis
 
 from app.config import Settings, get_settings
+from app.security import client_id
 
 
 def get_redis(request: Request) -> Redis:
@@ -18,6 +19,8 @@ def get_redis(request: Request) -> Redis:
 
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 RedisDep = Annotated[Redis, Depends(get_redis)]
+# Who is asking (app.security.client_id): what rate limits, caps and labels are kept per.
+ClientDep = Annotated[str, Depends(client_id)]
 SolveIdPath = Annotated[
     str,
     Path(

@@ -72,7 +72,10 @@ def _json_safe(v: Any) -> Any:
         return {str(k): _json_safe(x) for k, x in v.items()}
     if isinstance(v, list | tuple):
         return [_json_safe(x) for x in v]
-    if v is None or isinstance(v, bool | int | float | str):
+    if isinstance(v, str):
+        # a lone surrogate has no UTF-8 form: shown as its escape (\\ud800), so the problem itself always encodes
+        return v.encode("utf-8", "backslashreplace").decode("utf-8")
+    if v is None or isinstance(v, bool | int | float):
         return v
     return repr(v)
 
@@ -171,14 +174,33 @@ async def _http_handler(request: Request, exc: StarletteHTTPException) -> Respon
     )
 
 
+_METHODS = ("GET", "POST", "PUT", "PATCH", "DELETE", "OPTIONS")
+
+
 def _allowed_methods(request: Request) -> str:
-    """Every method any route serves at this path (Starlette names only the first matching route's)."""
+    """Every method some route serves at this path, asked of the router itself (FastAPI nests included routers,
+    whose routes a flat walk does not see); HEAD wherever GET is (HeadAsGetMiddleware)."""
     methods: set[str] = set()
-    for route in request.app.router.routes:
-        match, _ = route.matches(request.scope)  # PARTIAL: the path matches, the method does not
-        if match != Match.NONE:
-            methods |= set(getattr(route, "methods", None) or ())
+    for method in _METHODS:
+        probe = {**request.scope, "method": method}
+        if any(route.matches(probe)[0] == Match.FULL for route in request.app.router.routes):
+            methods.add(method)
+    if "GET" in methods and not request.url.path.endswith("/events"):
+        methods.add("HEAD")
     return ", ".join(sorted(methods))
+
+
+async def _redis_full_handler(request: Request, exc: Exception) -> Response:
+    """Redis refused a write at its maxmemory (nothing evictable left: only the queue and jobs, never evicted)."""
+    retry = get_settings().unavailable_retry_after_s
+    return problem_response(
+        503,
+        "Service unavailable",
+        "the queue and cache (Redis) are full; nothing was queued",
+        slug="redis-full",
+        instance=request.url.path,
+        headers={"Retry-After": str(retry)},
+    )
 
 
 async def _redis_down_handler(request: Request, exc: Exception) -> Response:
@@ -199,6 +221,7 @@ def install_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(StarletteHTTPException, _http_handler)  # type: ignore[arg-type]
     for exc_type in (redis.exceptions.ConnectionError, redis.exceptions.TimeoutError):
         app.add_exception_handler(exc_type, _redis_down_handler)
+    app.add_exception_handler(redis.exceptions.OutOfMemoryError, _redis_full_handler)
     app.add_middleware(BodyLimitMiddleware, max_bytes=get_settings().max_body_bytes)
 
 

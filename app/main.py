@@ -12,6 +12,7 @@ from app.api.router import api_router
 from app.api.routes import pages, study_pages
 from app.config import get_settings
 from app.errors import install_error_handlers
+from app.middleware import HeadAsGetMiddleware
 from app.openapi import install_openapi
 from app.security import SecurityHeadersMiddleware
 from solver.version import MODEL_VERSION
@@ -40,6 +41,7 @@ app = FastAPI(
 )
 install_error_handlers(app)
 app.add_middleware(SecurityHeadersMiddleware)
+app.add_middleware(HeadAsGetMiddleware)
 install_openapi(app)
 app.include_router(api_router)
 app.include_router(pages.router)

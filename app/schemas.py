@@ -68,6 +68,11 @@ class SolvePublic(BaseModel):
         description="the cache key: sha256 of the canonical scenario, model version and solver settings"
     )
     status: SolveStatus
+    label: str | None = Field(
+        None,
+        description="your label for this solve (the one you submitted it with; a result shared with other "
+        "clients never shows theirs); also the result's label",
+    )
     progress: ProgressPublic | None = None
     error: SolveErrorPublic | None = None
     result: dict[str, Any] | None = Field(
@@ -125,8 +130,15 @@ class PresetsPublic(BaseModel):
 class HealthPublic(BaseModel):
     status: Literal["ok"]
     redis: dict[str, Any]
-    queue: dict[str, Any]
+    queue: dict[str, Any] = Field(
+        description="name; length (= queued); per state the job count: queued, started, deferred (study points "
+        "waiting for their seed), scheduled, failed, finished, canceled; waiting = queued + deferred + scheduled "
+        "(what the backlog cap STS_MAX_QUEUED_JOBS bounds)"
+    )
     workers: dict[str, Any]
+    limits: dict[str, Any] | None = Field(
+        None, description="the caps in force: max_queued_jobs, client_max_queued_jobs, rate_limit_per_min"
+    )
     model_version: str
 
 

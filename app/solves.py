@@ -23,6 +23,7 @@ from rq.exceptions import DuplicateJobError, NoSuchJobError
 from rq.job import Dependency, Job, JobStatus
 from rq.serializers import JSONSerializer
 
+from app import labels
 from app.config import Settings
 from app.errors import Problem
 from app.schemas import ScenarioCreate
@@ -61,11 +62,15 @@ class SolveState:
     error: dict[str, Any] | None = None
     result_raw: bytes | None = None
 
-    def public_json(self) -> bytes:
-        """The SolvePublic body, built around the stored result without parsing it (the cache-hit fast path)."""
+    def public_json(self, label: str | None = None) -> bytes:
+        """The SolvePublic body, built around the stored result without parsing it (the cache-hit fast path).
+
+        `label` is the requesting client's label for this solve (app.labels): it is the result's `label`, whatever
+        label the stored result may still carry."""
         head: dict[str, Any] = {
             "id": self.id,
             "status": self.status,
+            "label": label,
             "progress": self.progress,
             "error": self.error,
             "links": links(self.id),
@@ -73,7 +78,7 @@ class SolveState:
         text = json.dumps(head, allow_nan=False, separators=(",", ":"))
         if self.result_raw is None:
             return (text[:-1] + ',"result":null}').encode()
-        return text[:-1].encode() + b',"result":' + self.result_raw + b"}"
+        return text[:-1].encode() + b',"result":' + labels.with_label(self.result_raw, label) + b"}"
 
     def public_events_status(self) -> dict[str, Any]:
         return {
@@ -181,7 +186,8 @@ def _enqueue_call(
     depends_on: Dependency | None = None,
 ) -> Job:
     kwargs: dict[str, Any] = {
-        "scenario": scenario.model_dump(mode="json"),
+        # No label: the job and its result are shared by everyone who asks this scenario (app.labels)
+        "scenario": scenario.model_dump(mode="json", exclude={"label"}),
         "time_limit_s": settings.solver_time_limit_s,
     }
     if seed_id is not None:
@@ -196,32 +202,47 @@ def _enqueue_call(
         # A worker killed mid-solve leaves its job abandoned; RQ's maintenance re-enqueues it while retries last.
         # A solver failure is final (the task sets retries_left = 0 before failing).
         retry=Retry(max=settings.job_retries) if settings.job_retries > 0 else None,
-        # The label as a JSON string literal: control characters escaped, so it cannot forge lines in worker logs.
-        description=f"solve {sid[:12]} {json.dumps(scenario.label) if scenario.label else ''}".strip(),
+        description=f"solve {sid[:12]}" + (f" seeded from {seed_id[:12]}" if seed_id else ""),
         job_id=sid,
         unique=unique,
     )
+
+
+def solve_id_of(scenario: ScenarioCreate, seed_id: str | None = None) -> str:
+    """The id a submission of `scenario` (warm-started from `seed_id`, if given) is stored under."""
+    own = scenario.scenario_id()
+    return own if seed_id is None else store.seeded_solve_id(own, seed_id)
+
+
+def needs_job(conn: Redis, sid: str) -> bool:
+    """True when a submission of `sid` would create a job: no result, and no job queued or running for it."""
+    if store.read_result_raw(conn, sid) is not None:
+        return False
+    job = _fetch_job(conn, sid)
+    return job is None or job.get_status(refresh=False) in _FAILED
 
 
 def submit(
     conn: Redis,
     scenario: ScenarioCreate,
     settings: Settings,
-    on_miss: Callable[[], None] | None = None,
+    on_miss: Callable[[list[str]], None] | None = None,
     seed_id: str | None = None,
 ) -> tuple[bool, SolveState]:
     """(cache_hit, state). Enqueues at most one job per id, however many submit at once.
 
-    `on_miss` is called on a cache miss before anything is enqueued (the rate limit: it may raise). With
-    `seed_id` the solve starts from that finished (or still running) solve's optimum, under its own id."""
-    sid = (
-        scenario.scenario_id() if seed_id is None else store.seeded_solve_id(scenario.scenario_id(), seed_id)
-    )
+    `on_miss([id])` is called before a job is created (admission: the rate limit and the caps; it may raise); a
+    submission that joins a job already queued or running creates no work and is not charged. With `seed_id`
+    the solve starts from that finished (or still running) solve's optimum, under its own id."""
+    sid = solve_id_of(scenario, seed_id)
     raw, progress = store.read_result_and_progress(conn, sid)
     if raw is not None:
         return True, SolveState(sid, "finished", progress=progress, result_raw=raw)
     if on_miss is not None:
-        on_miss()
+        current = state(conn, sid)
+        if current is not None and current.status in ("queued", "started", "finished"):
+            return current.status == "finished", current
+        on_miss([sid])
     queue = queue_for(conn, settings)
     try:
         if store.read_failure(conn, sid) is not None and _fetch_job(conn, sid) is None:
@@ -255,8 +276,20 @@ def submit(
     return current.status == "finished", current
 
 
-def finished_result_raw(conn: Redis, sid: str) -> bytes:
-    """The stored result of a finished solve; 404 for an unknown id, 409 while it is not finished."""
+def finished_result_raw(conn: Redis, sid: str, label: str | None = None) -> bytes:
+    """The result of a finished solve with `label` (the requester's; app.labels) as its label, never the one it
+    may have been stored with; 404 for an unknown id, 409 while it is not finished."""
+    return labels.with_label(_finished_raw(conn, sid), label)
+
+
+def finished_results(conn: Redis, ids: list[str], client: str) -> list[dict[str, Any]]:
+    """The parsed results of finished solves, each with `client`'s label (404/409 as finished_result_raw)."""
+    raws = [_finished_raw(conn, sid) for sid in ids]
+    names = labels.recall(conn, client, labels.SOLVE, ids)
+    return [json.loads(labels.with_label(raw, name)) for raw, name in zip(raws, names, strict=True)]
+
+
+def _finished_raw(conn: Redis, sid: str) -> bytes:
     st = state(conn, sid)
     if st is None:
         raise Problem(404, "Unknown solve", f"no solve with id {sid}", slug="not-found")

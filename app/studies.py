@@ -22,17 +22,17 @@ import hashlib
 import itertools
 import json
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, cast
 
 from pydantic import ValidationError
 from redis import Redis
 
-from app import solves
+from app import labels, solves
 from app.config import Settings
 from app.errors import Problem
 from app.schemas import ScenarioCreate
+from app.security import admit
 from app.study_schemas import STUDY_MAX_POINTS, StudyCreate
 from solver.scenario import LABEL_MAX_CHARS
 from solver.version import MODEL_VERSION, SOLVER_SETTINGS
@@ -64,7 +64,8 @@ def links(study_id: str) -> dict[str, str]:
 
 
 def _canon(field: str, v: float) -> float | int:
-    return int(v) if field == "num_nodes" and float(v) == int(v) else float(f"{float(v):.12g}")
+    # + 0.0: -0.0 and 0.0 are one value (one point, one study id), as in Scenario.canonical()
+    return int(v) if field == "num_nodes" and float(v) == int(v) else float(f"{float(v):.12g}") + 0.0
 
 
 def _invalid(errors: list[dict[str, Any]]) -> Problem:
@@ -242,24 +243,14 @@ def submission_order(parents: list[int | None]) -> list[int]:
     return sorted(range(len(parents)), key=lambda i: (depth(i), i))
 
 
-def submit_point(
-    conn: Redis,
-    scenario: ScenarioCreate,
-    settings: Settings,
-    seed_id: str | None = None,
-    on_miss: Callable[[], None] | None = None,
-) -> tuple[bool, solves.SolveState]:
-    """Submit one point as an ordinary solve (POST /solves' code path, its rate limit as `on_miss`).
-
-    With `seed_id` it starts from that solve's optimum, under its own id (see the module docstring)."""
-    return solves.submit(conn, scenario, settings, on_miss=on_miss, seed_id=seed_id)
-
-
 # --- storage and state ------------------------------------------------------------------------------------------
-def create(
-    conn: Redis, body: StudyCreate, settings: Settings, on_miss: Callable[[], None] | None = None
-) -> dict[str, Any]:
-    """Store the study (first definition wins; the same study again keeps its record) and submit every point."""
+def create(conn: Redis, body: StudyCreate, settings: Settings, client: str) -> dict[str, Any]:
+    """Admit the study whole or refuse it whole, then store it and submit every point.
+
+    Before anything is stored or queued, the points that would create jobs are admitted at once
+    (`app.security.admit`: the global backlog cap, the client's rate counted per point, its cap on queued work);
+    a refusal (429/503) leaves nothing behind. The record (first definition wins; the same study again keeps
+    it) carries no label: the study's and its points' labels are the submitting client's (app.labels)."""
     p = plan(body)
     parents = p.parents
     ids = [""] * len(parents)
@@ -267,9 +258,10 @@ def create(
         parent = parents[i]
         own = p.scenarios[i].scenario_id()
         ids[i] = own if parent is None else store.seeded_solve_id(own, ids[parent])
+    admit(conn, client, settings, [sid for sid in ids if solves.needs_job(conn, sid)])
     record: dict[str, Any] = {
         "id": p.id,
-        "label": p.label,
+        "label": None,
         "base": p.base,
         "sweep": p.sweep,
         "warm_start": p.warm_start,
@@ -279,11 +271,22 @@ def create(
         ],
         "created_s": time.time(),
     }
-    conn.set(study_key(p.id), store.dumps(record), nx=True)
+    ttl = settings.result_ttl_s or None
+    if not conn.set(study_key(p.id), store.dumps(record), nx=True, ex=ttl) and ttl:
+        conn.expire(study_key(p.id), ttl)
     stored = load(conn, p.id) or record
     for i in submission_order(parents):
         pt = stored["points"][i]
-        submit_point(conn, p.scenarios[i], settings, seed_id=pt.get("seed_id"), on_miss=on_miss)
+        solves.submit(conn, p.scenarios[i], settings, seed_id=pt.get("seed_id"))
+    labels.remember(conn, client, labels.STUDY, {p.id: p.label}, settings.result_ttl_s)
+    labels.remember(
+        conn,
+        client,
+        labels.SOLVE,
+        {pt["solve_id"]: sc.label for pt, sc in zip(stored["points"], p.scenarios, strict=True)},
+        settings.result_ttl_s,
+        keep=True,
+    )
     return stored
 
 
@@ -316,8 +319,11 @@ def point_summary(result: dict[str, Any], values: dict[str, Any], solve_id: str)
     }
 
 
-def state(conn: Redis, study_id: str) -> dict[str, Any] | None:
-    """The StudyPublic body without figures, or None for an unknown id."""
+def state(
+    conn: Redis, study_id: str, label: str | None = None, summary_ttl_s: int = 0
+) -> dict[str, Any] | None:
+    """The StudyPublic body without figures, or None for an unknown id; `label` is the requester's (app.labels),
+    never the one an older record may carry."""
     record = load(conn, study_id)
     if record is None:
         return None
@@ -365,6 +371,8 @@ def state(conn: Redis, study_id: str) -> dict[str, Any] | None:
         points_out.append(out)
     if new:
         conn.hset(summary_key(study_id), mapping=new)  # type: ignore[arg-type]
+        if summary_ttl_s:
+            conn.expire(summary_key(study_id), summary_ttl_s)
     total = len(record["points"])
     if n_fin == total:
         status = "finished"
@@ -380,7 +388,7 @@ def state(conn: Redis, study_id: str) -> dict[str, Any] | None:
     return {
         "id": study_id,
         "status": status,
-        "label": record.get("label"),
+        "label": label,
         "base": record["base"],
         "sweep": record["sweep"],
         "progress": {
@@ -396,11 +404,15 @@ def state(conn: Redis, study_id: str) -> dict[str, Any] | None:
     }
 
 
-def finished_results(conn: Redis, record: dict[str, Any]) -> list[tuple[dict[str, Any], dict[str, Any]]]:
-    """(point, result) for every finished point."""
+def finished_results(
+    conn: Redis, record: dict[str, Any], client: str | None = None
+) -> list[tuple[dict[str, Any], dict[str, Any]]]:
+    """(point, result) for every finished point, each result with `client`'s label of it (none without one)."""
+    ids = [pt["solve_id"] for pt in record["points"]]
+    names = labels.recall(conn, client, labels.SOLVE, ids) if client is not None else [None] * len(ids)
     out = []
-    for pt in record["points"]:
+    for pt, name in zip(record["points"], names, strict=True):
         raw = store.read_result_raw(conn, pt["solve_id"])
         if raw is not None:
-            out.append((pt, json.loads(raw)))
+            out.append((pt, labels.labelled(json.loads(raw), name)))
     return out

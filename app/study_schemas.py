@@ -5,10 +5,10 @@ from __future__ import annotations
 import math
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, model_validator
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, field_validator, model_validator
 
 from app.schemas import ScenarioCreate, SolveErrorPublic, SolveStatus
-from solver.scenario import LABEL_MAX_CHARS
+from solver.scenario import LABEL_MAX_CHARS, LABEL_PATTERN, text_problem
 
 STUDY_MAX_POINTS = 50  # solves one study may fan out to
 SweepField = Literal[
@@ -103,7 +103,11 @@ class StudyCreate(BaseModel):
     )
     sweep: list[SweepAxisCreate] = Field(min_length=1, max_length=2, description="one or two swept fields")
     label: str | None = Field(
-        None, max_length=LABEL_MAX_CHARS, description="a name for the study (not in its id)"
+        None,
+        max_length=LABEL_MAX_CHARS,
+        description="a name for the study (not in its id; yours: other clients asking the same study never see "
+        "it). Printable text: no control characters",
+        json_schema_extra={"pattern": LABEL_PATTERN},
     )
     warm_start: StrictBool = Field(
         True,
@@ -112,6 +116,14 @@ class StudyCreate(BaseModel):
         "faster); seeded points are cached under ids naming their seed. false: every point is an independent "
         "solve under its plain scenario id",
     )
+
+    @field_validator("label", mode="before")
+    @classmethod
+    def _printable(cls, v: Any) -> Any:
+        problem = text_problem("label", v) if isinstance(v, str) else None
+        if problem is not None:
+            raise ValueError(problem)
+        return v
 
     @model_validator(mode="after")
     def _distinct(self) -> StudyCreate:

@@ -41,6 +41,7 @@ import hashlib
 import json
 import math
 import sys
+import unicodedata
 from collections.abc import Mapping, Sequence
 from typing import Annotated, Any
 
@@ -120,6 +121,34 @@ def _number(name: str, integer: bool = False):
     return BeforeValidator(check)
 
 
+# Characters a label may not hold: they cannot be encoded (lone surrogates: UTF-8 has no form for them) or shown
+# safely (control characters; the bidirectional overrides and isolates, which reorder what is displayed after them).
+_BIDI_CONTROLS = frozenset("\u202a\u202b\u202c\u202d\u202e\u2066\u2067\u2068\u2069")
+
+
+# The same rule as a JSON Schema pattern for the OpenAPI document (lone surrogates cannot be written in one).
+LABEL_PATTERN = "^[^\\u0000-\\u001f\\u007f-\\u009f\\u202a-\\u202e\\u2066-\\u2069]*$"
+
+
+def text_problem(field: str, v: str) -> str | None:
+    """Why `v` cannot be a text field's value (None: it can): names the field, the character and its place."""
+    for i, ch in enumerate(v):
+        kind = unicodedata.category(ch)
+        if kind == "Cs":
+            what = "a lone surrogate"
+        elif kind == "Cc":
+            what = "a control character"
+        elif ch in _BIDI_CONTROLS:
+            what = "a bidirectional control character"
+        else:
+            continue
+        return (
+            f"{field} contains {what} (U+{ord(ch):04X}) at position {i + 1}; text fields allow printable "
+            "characters only (no control characters, no lone surrogates)"
+        )
+    return None
+
+
 def _label(v: Any) -> Any:
     if v is None:
         return None
@@ -129,6 +158,9 @@ def _label(v: Any) -> Any:
         )
     if len(v) > LABEL_MAX_CHARS:
         raise ValueError(f"label has {len(v)} characters; at most {LABEL_MAX_CHARS} are allowed")
+    problem = text_problem("label", v)
+    if problem is not None:
+        raise ValueError(problem)
     return v
 
 
@@ -278,7 +310,8 @@ class AssistProfile(BaseModel):
 
 
 def _canonical_float(v: float) -> float:
-    return float(f"{v:.12g}")
+    # + 0.0 turns -0.0 into 0.0: the same number must give the same cache key (and one solve)
+    return float(f"{v:.12g}") + 0.0
 
 
 def _example(name: str) -> dict[str, Any]:
@@ -400,8 +433,8 @@ class Scenario(BaseModel):
         BeforeValidator(_label),
         Field(
             None,
-            description="A name for dashboards; not part of the cache key.",
-            json_schema_extra={"maxLength": LABEL_MAX_CHARS},
+            description="A name for dashboards; not part of the cache key. Printable text: no control characters.",
+            json_schema_extra={"maxLength": LABEL_MAX_CHARS, "pattern": LABEL_PATTERN},
         ),
     ]
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from worker.store import DEFAULT_REDIS_URL, QUEUE_NAME
+from worker.store import DEFAULT_REDIS_URL, QUEUE_NAME, RESULT_TTL_S
 
 
 class WorkerSettings(BaseSettings):
@@ -22,7 +22,11 @@ class WorkerSettings(BaseSettings):
     progress_interval_s: float = Field(0.15, gt=0, description="at most one progress write per interval")
     progress_ttl_s: int = 86400
     failure_ttl_s: int = 86400
-    result_ttl_s: int = Field(0, ge=0, description="0 = results never expire (they are the cache)")
+    result_ttl_s: int = Field(
+        RESULT_TTL_S,
+        ge=0,
+        description="results and seeds expire after this (0 = never); see store.RESULT_TTL_S",
+    )
     # Liveness: the parent heart-beats every job_monitoring_interval_s while its work horse solves; a started
     # job whose heartbeat is older than interval + heartbeat_grace_s is abandoned (its worker died) and the next
     # maintenance pass of any live worker (every maintenance_interval_s; an idle worker wakes every

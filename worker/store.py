@@ -4,13 +4,16 @@ This module imports nothing but redis and the standard library, so the web proce
 
 | key                     | holds                                               | lifetime                       |
 |-------------------------|-----------------------------------------------------|--------------------------------|
-| `sts:result:{id}`       | the finished result JSON (Solution.to_dict())       | no TTL by default (the cache)  |
+| `sts:result:{id}`       | the finished result JSON (no label: app/labels.py)   | STS_RESULT_TTL_S (the cache)   |
 | `sts:seed:{id}`         | a finished solve's optimum (primal, dual): a study seed   | as the result                  |
 | `sts:failure:{id}`      | {kind, message, solver_status} of a failed solve     | failure TTL; cleared on resubmit |
 | `sts:progress:{id}`     | the latest IPOPT progress {iteration, objective, ...}| progress TTL                   |
 | `sts:runs`              | hash id -> number of solves started (observability)  | no TTL                         |
 | `sts:enqueue:{id}`      | a short lock while a seeded study point's job is created | seconds                    |
 | `sts:resubmit:{id}`     | a short lock while a failed id is deleted and requeued | seconds                      |
+| `sts:label:{client}:{kind}:{id}` | a client's label of a solve or study      | STS_RESULT_TTL_S               |
+| `sts:pending:{client}`  | jobs a client's work created, not yet ended (cap)    | 4 x job timeout                |
+| `sts:ratelimit:{client}:{minute}` | solves admitted in that minute         | 61 s                           |
 | RQ's own keys           | queue `rq:queue:{QUEUE_NAME}`, job `rq:job:{id}`     | RQ's result/failure TTLs       |
 """
 
@@ -31,6 +34,11 @@ SENSITIVITY_TASK = "worker.sensitivity.run_sensitivity"
 
 
 RUNS_KEY = f"{PREFIX}:runs"
+# How long a result (and its seed, labels and study records) is kept: 30 days. Results are a cache that can be
+# rebuilt (the same scenario solves to the same answer), so they carry a TTL and Redis (maxmemory-policy
+# volatile-lru) may evict them earlier under memory pressure; the queue and queued jobs carry none and are never
+# evicted. STS_RESULT_TTL_S (API and workers) overrides it.
+RESULT_TTL_S = 30 * 86400
 
 
 def with_password(url: str, password: str | None) -> str:

@@ -88,7 +88,9 @@ def run_solve(
     else:
         conn = job.connection
         job_timeout = job.timeout
-    sc = Scenario.model_validate(scenario)
+    # A label is its submitter's, kept by the API per client; the shared job and result carry none (a job
+    # queued before that rule may still name one: it is dropped, never validated or stored).
+    sc = Scenario.model_validate({k: v for k, v in scenario.items() if k != "label"})
     sid = sc.scenario_id() if seed_id is None else store.seeded_solve_id(sc.scenario_id(), seed_id)
     if solve_id is not None and solve_id != sid:
         raise ValueError(f"solve_id {solve_id} is not the id of this scenario seeded from {seed_id}")
@@ -110,6 +112,7 @@ def run_solve(
     progress.flush()
     result = solution.to_dict()
     result["solve_id"] = sid
+    result.pop("label", None)  # the API serves each result with the requester's label (app/labels.py)
     # Every IPOPT iteration of this solve (all starts and stages, an abandoned warm start too): what a study's
     # warm starts are measured by.
     result["solver"]["iterations_total"] = counted.calls

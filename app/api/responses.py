@@ -39,7 +39,8 @@ NOT_FOUND = problem(
     },
 )
 UNAVAILABLE = problem(
-    "Redis (queue and cache) unreachable; retry later",
+    "Redis (queue and cache) unreachable or full, or (on requests that create work) the service's backlog at "
+    "its cap (STS_MAX_QUEUED_JOBS); retry after Retry-After seconds",
     headers=RETRY_AFTER,
     example={
         "type": "https://sts-optimizer.example/problems/redis-unavailable",
@@ -94,12 +95,13 @@ UNAUTHORIZED = problem(
     },
 )
 RATE_LIMITED = problem(
-    "Too many new submissions from this client (STS_RATE_LIMIT_PER_MIN); retry after Retry-After seconds",
+    "Too many new solves from this client (STS_RATE_LIMIT_PER_MIN; a study counts its new points) or too much of "
+    "its work queued or running (STS_CLIENT_MAX_QUEUED_JOBS); retry after Retry-After seconds",
     headers=RETRY_AFTER,
     example={
         "type": "https://sts-optimizer.example/problems/rate-limited",
         "title": "Too many submissions",
         "status": 429,
-        "detail": "at most 120 new submissions per minute per client; retry in 12 s",
+        "detail": "at most 120 new solves per minute per client; this request needs 1; retry in 12 s ...",
     },
 )

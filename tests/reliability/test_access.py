@@ -117,5 +117,7 @@ def test_text_is_data_never_markup(procs: Procs) -> None:
         forged = client.post(
             "/api/v1/solves", json={"num_nodes": 20, "label": "ok\n12:00:00 worker: Job OK (fake)"}
         )
-        job = Job.fetch(forged.json()["id"], connection=r.client(), serializer=JSONSerializer)
-        assert "\n" not in (job.description or "")  # a label cannot forge lines in the worker's log
+        assert forged.status_code == 422, forged.text  # a control character: it cannot forge log lines
+        assert forged.json()["errors"][0]["field"] == "label"
+        job = Job.fetch(resp.json()["id"], connection=r.client(), serializer=JSONSerializer)
+        assert "onerror" not in (job.description or "")  # the shared job carries no label at all

@@ -102,6 +102,8 @@ def fields_json(request: Request) -> Response:
 
 @router.api_route("/static/{name:path}", methods=["GET", "HEAD"])
 def static_file(name: str, request: Request) -> Response:
+    if "\x00" in name:  # the OS refuses such a path (ValueError): it names no file
+        raise Problem(404, "Not found", "no static file with a null byte in its name", slug="not-found")
     path = (STATIC / name).resolve()
     if STATIC not in path.parents or not path.is_file() or path.suffix not in TYPES:
         raise Problem(404, "Not found", f"no static file {name}", slug="not-found")

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from typing import Annotated
 
 from fastapi import APIRouter, Query
 
 from app import solves
 from app.api.responses import INVALID, NOT_FINISHED, NOT_FOUND, UNAVAILABLE
-from app.deps import RedisDep, SettingsDep
+from app.deps import ClientDep, RedisDep, SettingsDep
 from app.errors import Problem
 from app.figures import compare_figures
 from app.schemas import ComparePublic
@@ -37,6 +36,7 @@ def compare(
             examples=["a1b2...,c3d4..."],
         ),
     ],
+    client: ClientDep,
     conn: RedisDep,
     settings: SettingsDep,
 ) -> ComparePublic:
@@ -56,5 +56,5 @@ def compare(
                 }
             ],
         )
-    results = [json.loads(solves.finished_result_raw(conn, sid)) for sid in wanted]
+    results = solves.finished_results(conn, wanted, client)  # each with this client's label (app.labels)
     return ComparePublic.model_validate(compare_figures(results))

@@ -22,15 +22,36 @@ def health(conn: RedisDep, settings: SettingsDep) -> HealthPublic:
     conn.ping()  # raises when Redis is down -> 503 problem+json with Retry-After
     ping_ms = 1000 * (time.perf_counter() - t0)
     queue = queue_for(conn, settings)
+    registries = {
+        "started": queue.started_job_registry,
+        "deferred": queue.deferred_job_registry,  # warm-started study points waiting for their seed
+        "scheduled": queue.scheduled_job_registry,
+        "failed": queue.failed_job_registry,
+        "finished": queue.finished_job_registry,
+        "canceled": queue.canceled_job_registry,
+    }
+    pipe = conn.pipeline(transaction=False)
+    pipe.llen(queue.key)
+    for reg in registries.values():
+        pipe.zcard(reg.key)
+    counts = [int(x) for x in pipe.execute()]
+    states = dict(zip(registries, counts[1:], strict=True))
     workers = Worker.count(connection=conn, queue=queue)
     return HealthPublic(
         status="ok",
         redis={"reachable": True, "ping_ms": round(ping_ms, 3)},
         queue={
             "name": settings.queue_name,
-            "length": queue.count,
-            "started": queue.started_job_registry.count,
+            "length": counts[0],
+            "queued": counts[0],
+            **states,
+            "waiting": counts[0] + states["deferred"] + states["scheduled"],
         },
         workers={"live": workers},
+        limits={
+            "max_queued_jobs": settings.max_queued_jobs,
+            "client_max_queued_jobs": settings.client_max_queued_jobs,
+            "rate_limit_per_min": settings.rate_limit_per_min,
+        },
         model_version=MODEL_VERSION,
     )

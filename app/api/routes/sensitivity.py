@@ -15,9 +15,10 @@ from rq.job import Job, JobStatus
 from rq.serializers import JSONSerializer
 
 from app import solves
-from app.api.responses import NOT_FINISHED, NOT_FOUND, UNAVAILABLE
-from app.deps import RedisDep, SettingsDep, SolveIdPath
+from app.api.responses import NOT_FINISHED, NOT_FOUND, RATE_LIMITED, UNAVAILABLE
+from app.deps import ClientDep, RedisDep, SettingsDep, SolveIdPath
 from app.errors import Problem
+from app.security import admit
 from worker import store
 
 router = APIRouter(prefix="/solves", tags=["sensitivity"])
@@ -27,9 +28,11 @@ Output = Literal[
 OUTPUTS: tuple[str, ...] = get_args(Output)
 
 
-def _finished_scenario(conn: Any, sid: str) -> dict[str, Any]:
-    scenario: dict[str, Any] = json.loads(solves.finished_result_raw(conn, sid))["scenario"]
-    return scenario
+def _finished_scenario(conn: Any, sid: str) -> tuple[dict[str, Any], str]:
+    """The solve's scenario and the id its sensitivities are kept under: the plain scenario id (the task solves
+    the scenario afresh), also for a study point warm-started under an id of its own."""
+    result = json.loads(solves.finished_result_raw(conn, sid))
+    return result["scenario"], str(result.get("scenario_id") or sid)
 
 
 def ranked_figure(table: dict[str, Any], output: str) -> dict[str, Any]:
@@ -84,16 +87,25 @@ def _body(sid: str, st: dict[str, Any], output: str) -> dict[str, Any]:
     "/{sid}/sensitivity",
     summary="Compute the sensitivities of a finished solve",
     status_code=202,
-    responses={200: {"description": "already computed"}, 404: NOT_FOUND, 409: NOT_FINISHED, 503: UNAVAILABLE},
+    responses={
+        200: {"description": "already computed"},
+        404: NOT_FOUND,
+        409: NOT_FINISHED,
+        429: RATE_LIMITED,
+        503: UNAVAILABLE,
+    },
 )
-def post_sensitivity(sid: SolveIdPath, conn: RedisDep, settings: SettingsDep) -> JSONResponse:
-    scenario = _finished_scenario(conn, sid)
-    st = _status(conn, sid)
+def post_sensitivity(
+    sid: SolveIdPath, client: ClientDep, conn: RedisDep, settings: SettingsDep
+) -> JSONResponse:
+    scenario, plain = _finished_scenario(conn, sid)
+    st = _status(conn, plain)
     if st["status"] == "finished":
         return JSONResponse(_body(sid, st, OUTPUTS[1]), status_code=200)
     if st["status"] in ("none", "failed"):
+        admit(conn, client, settings, [store.sensitivity_job_id(plain)])  # rate limit and caps: 429/503
         if st["status"] == "failed":
-            Job.fetch(store.sensitivity_job_id(sid), connection=conn, serializer=JSONSerializer).delete()
+            Job.fetch(store.sensitivity_job_id(plain), connection=conn, serializer=JSONSerializer).delete()
         try:
             solves.queue_for(conn, settings).enqueue_call(
                 store.SENSITIVITY_TASK,
@@ -101,7 +113,7 @@ def post_sensitivity(sid: SolveIdPath, conn: RedisDep, settings: SettingsDep) ->
                 timeout=settings.job_timeout_s,
                 result_ttl=settings.job_result_ttl_s,
                 failure_ttl=settings.job_failure_ttl_s,
-                job_id=store.sensitivity_job_id(sid),
+                job_id=store.sensitivity_job_id(plain),
                 unique=True,
             )
         except DuplicateJobError:
@@ -123,8 +135,7 @@ def get_sensitivity(
     conn: RedisDep,
     output: Annotated[Output, Query(description="which output the bar chart ranks")] = "peak_torque_Nm:knee",
 ) -> JSONResponse:
-    _finished_scenario(conn, sid)
-    st = _status(conn, sid)
+    st = _status(conn, _finished_scenario(conn, sid)[1])
     if st["status"] == "none":
         raise Problem(
             404, "No sensitivity", f"no sensitivity was asked for solve {sid}; POST it", slug="not-found"

@@ -8,11 +8,11 @@ import io
 import json
 from typing import Any
 
-from fastapi import APIRouter, Request
+from fastapi import APIRouter
 from fastapi.responses import JSONResponse
 from starlette.responses import Response
 
-from app import actuators, opensim, solves
+from app import actuators, labels, opensim, solves
 from app.api.responses import (
     INVALID,
     NOT_FINISHED,
@@ -22,10 +22,10 @@ from app.api.responses import (
     UNAVAILABLE,
     problem,
 )
-from app.deps import RedisDep, SettingsDep, SolveIdPath
+from app.deps import ClientDep, RedisDep, SettingsDep, SolveIdPath
 from app.errors import Problem
 from app.schemas import ScenarioCreate
-from app.security import check_rate_limit, client_id
+from app.security import admit
 from app.study_figures import torque_velocity_figure
 from app.study_schemas import ActuatorsPublic, ConvergencePublic
 
@@ -33,12 +33,14 @@ router = APIRouter(prefix="/solves", tags=["solves"])
 CONVERGENCE_MAX_NODES = 200  # N <= 200 so that 2N stays within num_nodes' range
 
 
-def _result(conn: Any, sid: str) -> dict[str, Any]:
-    return json.loads(_result_raw(conn, sid))
+def _result(conn: Any, sid: str, client: str | None = None) -> dict[str, Any]:
+    return json.loads(_result_raw(conn, sid, client))
 
 
-def _result_raw(conn: Any, sid: str) -> bytes:
-    return solves.finished_result_raw(conn, sid)
+def _result_raw(conn: Any, sid: str, client: str | None = None) -> bytes:
+    """The finished result with the requesting client's label (app.labels); without a client, no label."""
+    label = None if client is None else labels.recall_one(conn, client, labels.SOLVE, sid)
+    return solves.finished_result_raw(conn, sid, label)
 
 
 def _text(text: str, media: str, filename: str) -> Response:
@@ -50,9 +52,11 @@ def _text(text: str, media: str, filename: str) -> Response:
 _FINISHED_ONLY: dict[int | str, dict[str, Any]] = {404: NOT_FOUND, 409: NOT_FINISHED, 503: UNAVAILABLE}
 
 
-def _file(media: str, description: str) -> dict[int | str, dict[str, Any]]:
+def _file(
+    media: str, description: str, schema: dict[str, Any] | None = None
+) -> dict[int | str, dict[str, Any]]:
     return {
-        200: {"content": {media: {"schema": {"type": "string"}}}, "description": description},
+        200: {"content": {media: {"schema": schema or {"type": "string"}}}, "description": description},
         **_FINISHED_ONLY,
     }
 
@@ -67,8 +71,8 @@ def _file(media: str, description: str) -> dict[int | str, dict[str, Any]]:
     + ".",
     responses=_FINISHED_ONLY,
 )
-def solve_actuators(solve_id: SolveIdPath, conn: RedisDep) -> ActuatorsPublic:
-    return ActuatorsPublic.model_validate(actuators.actuator_table(_result(conn, solve_id)))
+def solve_actuators(solve_id: SolveIdPath, client: ClientDep, conn: RedisDep) -> ActuatorsPublic:
+    return ActuatorsPublic.model_validate(actuators.actuator_table(_result(conn, solve_id, client)))
 
 
 @router.get(
@@ -91,8 +95,8 @@ def solve_actuators_csv(solve_id: SolveIdPath, conn: RedisDep) -> Response:
     summary="Torque-velocity points per joint (Plotly JSON)",
     responses=_FINISHED_ONLY,
 )
-def solve_actuators_figure(solve_id: SolveIdPath, conn: RedisDep) -> dict[str, Any]:
-    result = _result(conn, solve_id)
+def solve_actuators_figure(solve_id: SolveIdPath, client: ClientDep, conn: RedisDep) -> dict[str, Any]:
+    result = _result(conn, solve_id, client)
     name = result.get("label") or solve_id[:8]
     return torque_velocity_figure(
         [actuators.actuator_table(result)], [str(name)], f"{name}: torque-velocity points"
@@ -103,11 +107,15 @@ def solve_actuators_figure(solve_id: SolveIdPath, conn: RedisDep) -> dict[str, A
     "/{solve_id}/result.json",
     summary="The result as a JSON file",
     response_class=Response,
-    responses=_file("application/json", "the result JSON (as in the solve's `result`)"),
+    responses=_file(
+        "application/json",
+        "the result JSON (as in the solve's `result`), an object",
+        {"type": "object", "additionalProperties": True},
+    ),
 )
-def solve_json(solve_id: SolveIdPath, conn: RedisDep) -> Response:
+def solve_json(solve_id: SolveIdPath, client: ClientDep, conn: RedisDep) -> Response:
     return Response(
-        _result_raw(conn, solve_id),
+        _result_raw(conn, solve_id, client),
         media_type="application/json",
         headers={"Content-Disposition": f'attachment; filename="sts-{solve_id[:12]}.json"'},
     )
@@ -242,12 +250,12 @@ _CONVERGENCE_RESPONSES: dict[int | str, dict[str, Any]] = {
     },
 )
 def create_convergence(
-    solve_id: SolveIdPath, request: Request, conn: RedisDep, settings: SettingsDep
+    solve_id: SolveIdPath, client: ClientDep, conn: RedisDep, settings: SettingsDep
 ) -> Response:
-    coarse = _result(conn, solve_id)
+    coarse = _result(conn, solve_id, client)
     fine_sc = _fine_scenario(coarse)
-    client = client_id(request)
-    _, st = solves.submit(conn, fine_sc, settings, on_miss=lambda: check_rate_limit(conn, client, settings))
+    _, st = solves.submit(conn, fine_sc, settings, on_miss=lambda ids: admit(conn, client, settings, ids))
+    labels.remember(conn, client, labels.SOLVE, {st.id: fine_sc.label}, settings.result_ttl_s)
     return _convergence_response(coarse, st, settings)
 
 

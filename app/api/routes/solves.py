@@ -9,11 +9,11 @@ from collections.abc import AsyncIterator
 from typing import Annotated, Any
 
 import redis.exceptions
-from fastapi import APIRouter, Body, Request
+from fastapi import APIRouter, Body
 from starlette.concurrency import run_in_threadpool
 from starlette.responses import Response, StreamingResponse
 
-from app import solves
+from app import labels, solves
 from app.api.responses import (
     INVALID,
     NOT_FINISHED,
@@ -23,11 +23,11 @@ from app.api.responses import (
     TOO_LARGE,
     UNAVAILABLE,
 )
-from app.deps import RedisDep, SettingsDep, SolveIdPath
+from app.deps import ClientDep, RedisDep, SettingsDep, SolveIdPath
 from app.errors import Problem
 from app.export import result_csv
 from app.schemas import ScenarioCreate, SolvePublic
-from app.security import check_rate_limit, client_id
+from app.security import admit
 
 router = APIRouter(prefix="/solves", tags=["solves"])
 
@@ -95,18 +95,18 @@ def _unknown(sid: str) -> Problem:
 )
 def create_solve(
     scenario: Annotated[ScenarioCreate, Body(openapi_examples=_BODY_EXAMPLES)],
-    request: Request,
+    client: ClientDep,
     conn: RedisDep,
     settings: SettingsDep,
 ) -> Response:
-    client = client_id(request)
-    hit, st = solves.submit(
-        conn, scenario, settings, on_miss=lambda: check_rate_limit(conn, client, settings)
-    )
+    hit, st = solves.submit(conn, scenario, settings, on_miss=lambda ids: admit(conn, client, settings, ids))
+    # The label is this submission's: kept for this client, never in the shared result (app.labels)
+    labels.remember(conn, client, labels.SOLVE, {st.id: scenario.label}, settings.result_ttl_s)
     location = solves.links(st.id)["self"]
+    body = st.public_json(scenario.label)
     if hit:
-        return _json(st.public_json(), 200, {"Location": location})
-    return _json(st.public_json(), 202, {"Location": location, "Retry-After": str(settings.retry_after_s)})
+        return _json(body, 200, {"Location": location})
+    return _json(body, 202, {"Location": location, "Retry-After": str(settings.retry_after_s)})
 
 
 @router.get(
@@ -115,12 +115,12 @@ def create_solve(
     summary="A solve's status, progress and result",
     responses={404: NOT_FOUND, 503: UNAVAILABLE},
 )
-def read_solve(solve_id: SolveIdPath, conn: RedisDep, settings: SettingsDep) -> Response:
+def read_solve(solve_id: SolveIdPath, client: ClientDep, conn: RedisDep, settings: SettingsDep) -> Response:
     st = solves.state(conn, solve_id)
     if st is None:
         raise _unknown(solve_id)
     headers = None if st.status in ("finished", "failed") else {"Retry-After": str(settings.retry_after_s)}
-    return _json(st.public_json(), 200, headers)
+    return _json(st.public_json(labels.recall_one(conn, client, labels.SOLVE, solve_id)), 200, headers)
 
 
 def _sse(event: str, data: dict[str, Any]) -> bytes:

@@ -7,11 +7,11 @@ import csv
 import io
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Body, Path, Request
+from fastapi import APIRouter, Body, Path
 from fastapi.responses import JSONResponse
 from starlette.responses import Response
 
-from app import actuators, studies
+from app import actuators, labels, studies
 from app.api.responses import (
     INVALID,
     NOT_FINISHED,
@@ -21,9 +21,8 @@ from app.api.responses import (
     UNAVAILABLE,
     problem,
 )
-from app.deps import RedisDep, SettingsDep
+from app.deps import ClientDep, RedisDep, SettingsDep
 from app.errors import Problem
-from app.security import check_rate_limit, client_id
 from app.study_figures import study_figures, torque_velocity_figure
 from app.study_schemas import StudyActuatorsPublic, StudyCreate, StudyPublic
 
@@ -71,8 +70,9 @@ def _unknown(study_id: str) -> Problem:
     return Problem(404, "Unknown study", f"no study with id {study_id}", slug="not-found")
 
 
-def _public(conn: Any, study_id: str) -> dict[str, Any]:
-    body = studies.state(conn, study_id)
+def _public(conn: Any, study_id: str, client: str, settings: Any) -> dict[str, Any]:
+    label = labels.recall_one(conn, client, labels.STUDY, study_id)
+    body = studies.state(conn, study_id, label, summary_ttl_s=settings.result_ttl_s)
     if body is None:
         raise _unknown(study_id)
     if body["summary"] is not None and body["summary"]["points"]:
@@ -103,13 +103,12 @@ def _public(conn: Any, study_id: str) -> dict[str, Any]:
 )
 def create_study(
     body: Annotated[StudyCreate, Body(openapi_examples=_EXAMPLES)],
-    request: Request,
+    client: ClientDep,
     conn: RedisDep,
     settings: SettingsDep,
 ) -> Response:
-    client = client_id(request)
-    record = studies.create(conn, body, settings, on_miss=lambda: check_rate_limit(conn, client, settings))
-    public = _public(conn, record["id"])
+    record = studies.create(conn, body, settings, client)
+    public = _public(conn, record["id"], client, settings)
     location = studies.links(record["id"])["self"]
     if public["status"] == "finished":
         return JSONResponse(public, 200, headers={"Location": location})
@@ -124,19 +123,21 @@ def create_study(
     summary="A study's status, progress and summary curves",
     responses={404: STUDY_NOT_FOUND, 503: UNAVAILABLE},
 )
-def read_study(study_id: StudyIdPath, conn: RedisDep, settings: SettingsDep) -> Response:
-    public = _public(conn, study_id)
+def read_study(study_id: StudyIdPath, client: ClientDep, conn: RedisDep, settings: SettingsDep) -> Response:
+    public = _public(conn, study_id, client, settings)
     headers = (
         None if public["status"] in ("finished", "failed") else {"Retry-After": str(settings.retry_after_s)}
     )
     return JSONResponse(public, 200, headers=headers)
 
 
-def _tables(conn: Any, study_id: str, points: bool) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+def _tables(
+    conn: Any, study_id: str, points: bool, client: str
+) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     record = studies.load(conn, study_id)
     if record is None:
         raise _unknown(study_id)
-    pairs = studies.finished_results(conn, record)
+    pairs = studies.finished_results(conn, record, client)
     if not pairs:
         raise Problem(
             409, "Study not finished", f"study {study_id} has no finished point yet", slug="not-finished"
@@ -149,8 +150,8 @@ def _tables(conn: Any, study_id: str, points: bool) -> tuple[dict[str, Any], lis
     return record, tables
 
 
-def study_actuators(conn: Any, study_id: str) -> dict[str, Any]:
-    _, tables = _tables(conn, study_id, points=False)
+def study_actuators(conn: Any, study_id: str, client: str) -> dict[str, Any]:
+    _, tables = _tables(conn, study_id, points=False, client=client)
     keys = [{"solve_id": t["solve_id"], "values": t["values"]} for t in tables]
     return {
         "study_id": study_id,
@@ -167,8 +168,8 @@ def study_actuators(conn: Any, study_id: str) -> dict[str, Any]:
     summary="Actuator requirements over a study (the worst case over its finished points)",
     responses={404: STUDY_NOT_FOUND, 409: NOT_FINISHED, 503: UNAVAILABLE},
 )
-def read_study_actuators(study_id: StudyIdPath, conn: RedisDep) -> StudyActuatorsPublic:
-    return StudyActuatorsPublic.model_validate(study_actuators(conn, study_id))
+def read_study_actuators(study_id: StudyIdPath, client: ClientDep, conn: RedisDep) -> StudyActuatorsPublic:
+    return StudyActuatorsPublic.model_validate(study_actuators(conn, study_id, client))
 
 
 @router.get(
@@ -183,8 +184,8 @@ def read_study_actuators(study_id: StudyIdPath, conn: RedisDep) -> StudyActuator
         503: UNAVAILABLE,
     },
 )
-def study_actuators_csv(study_id: StudyIdPath, conn: RedisDep) -> Response:
-    body = study_actuators(conn, study_id)
+def study_actuators_csv(study_id: StudyIdPath, client: ClientDep, conn: RedisDep) -> Response:
+    body = study_actuators(conn, study_id, client)
     fields = list(body["points"][0]["values"])
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -206,8 +207,8 @@ def study_actuators_csv(study_id: StudyIdPath, conn: RedisDep) -> Response:
     summary="Torque-velocity points of every finished point, per joint (Plotly JSON)",
     responses={404: STUDY_NOT_FOUND, 409: NOT_FINISHED, 503: UNAVAILABLE},
 )
-def study_actuators_figure(study_id: StudyIdPath, conn: RedisDep) -> dict[str, Any]:
-    record, tables = _tables(conn, study_id, points=True)
+def study_actuators_figure(study_id: StudyIdPath, client: ClientDep, conn: RedisDep) -> dict[str, Any]:
+    _, tables = _tables(conn, study_id, points=True, client=client)
     names = [", ".join(f"{f}={v:g}" for f, v in t["values"].items()) for t in tables]
-    title = f"{record.get('label') or 'Study'}: torque-velocity points"
+    title = f"{labels.recall_one(conn, client, labels.STUDY, study_id) or 'Study'}: torque-velocity points"
     return torque_velocity_figure(tables, names, title)

@@ -1,0 +1,52 @@
+"""The smaller points of issue 13 against the real server (uvicorn + redis-server): a null byte in a static path,
+405 with a real Allow header, HEAD on the API's GET routes, -0.0 == 0.0, result.json documented as an object."""
+
+from __future__ import annotations
+
+import httpx
+from rq import Queue
+
+from tests.reliability.conftest import Procs
+
+
+def test_null_bytes_methods_head_and_negative_zero(procs: Procs) -> None:
+    r = procs.redis()
+    conn = r.client()
+    with httpx.Client(base_url=procs.api(r.url), timeout=10) as client:
+        for method in ("GET", "HEAD"):
+            for path in ("/static/app.css%00", "/static/%00", "/static/x%00.js"):
+                resp = client.request(method, path)
+                assert resp.status_code == 404, (method, path, resp.status_code)
+        for method, path, allowed in (
+            ("DELETE", "/api/v1/solves", {"POST"}),
+            ("PUT", "/api/v1/health", {"GET", "HEAD"}),
+            ("POST", "/api/v1/presets", {"GET", "HEAD"}),
+            ("DELETE", "/api/v1/solves/" + "0" * 64, {"GET", "HEAD"}),
+            ("PUT", "/api/v1/solves/" + "0" * 64 + "/convergence", {"GET", "HEAD", "POST"}),
+        ):
+            resp = client.request(method, path)
+            assert resp.status_code == 405, (method, path, resp.status_code)
+            assert set(resp.headers["allow"].split(", ")) == allowed, (path, resp.headers["allow"])
+        for path in ("/api/v1/health", "/api/v1/presets", "/openapi.json"):
+            get, head = client.get(path), client.head(path)
+            assert head.status_code == get.status_code == 200, (path, head.status_code)
+            assert head.content == b"" and head.headers["content-type"] == get.headers["content-type"]
+        head = client.head("/api/v1/solves/" + "0" * 64)
+        assert head.status_code == 404 and head.content == b""
+
+        ids = {
+            client.post("/api/v1/solves", json={"num_nodes": 20, "trunk_flexion_deg": z}).json()["id"]
+            for z in (0, 0.0, -0.0)
+        }
+        assert len(ids) == 1, ids
+        assert Queue("sts-solves", connection=conn).count == 1
+        study = {
+            "base": {"num_nodes": 20},
+            "sweep": [{"field": "trunk_flexion_deg", "values": [-0.0, 0.0, 5]}],
+        }
+        body = client.post("/api/v1/studies", json=study).json()
+        assert [pt["values"]["trunk_flexion_deg"] for pt in body["points"]] == [0, 5]
+
+        doc = client.get("/openapi.json").json()
+        media = doc["paths"]["/api/v1/solves/{solve_id}/result.json"]["get"]["responses"]["200"]["content"]
+        assert media["application/json"]["schema"]["type"] == "object"
