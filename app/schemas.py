@@ -81,7 +81,8 @@ class SolvePublic(BaseModel):
             "the result (finished only): time_s, time_pct; per joint angle_deg (anatomical: flexion positive, "
             "ankle dorsiflexion positive), angular_velocity_deg_s, torque_Nm (extensor positive), "
             "torque_Nm_per_kg; link_angle_deg; com_m {x, y}; seat_force_N/_bw and grf_N/_bw {x, y}; cop_x_m; "
-            "phases {seat_off, max_dorsiflexion, end_of_extension: {t_s, pct}}; peaks; assistance (assisted "
+            "phases {seat_off, max_dorsiflexion, end_of_extension: {t_s, pct}}; peaks; torque_limits_Nm (the person's "
+            "limits per joint, extensor positive: max_Nm, min_Nm); assistance (assisted "
             "scenarios); solver {status, iterations, iterations_total (every IPOPT iteration of this solve), "
             "objective, max_dynamics_residual_Nm, wall_time_s, casadi_version, ipopt_version, model_version}; "
             "scenario; scenario_id; solve_id (differs from scenario_id for a study point warm-started from a "
@@ -147,5 +148,10 @@ class ComparePublic(BaseModel):
     labels: list[str] = Field(description="legend names, HTML-escaped")
     figures: dict[str, dict[str, Any]] = Field(
         description="Plotly figure JSON (data, layout) by name: torque_Nm, torque_Nm_per_kg, angle_deg, "
-        "angular_velocity_deg_s, grf_N, grf_bw, com_m, seat_force_N; x axis % of the movement, phase events marked"
+        "angular_velocity_deg_s, grf_N, grf_bw, com_m, seat_force_N, cop_x_m; x axis % of the movement, phase "
+        "events marked"
+    )
+    summary: dict[str, Any] = Field(
+        description="the results in plain words: `solves` (per solve: sentences, hardest_joint, peaks, at_limit) "
+        "and `across` (sentences on how the solves differ); made by app/summary.py from the numbers"
     )

@@ -34,6 +34,7 @@ import numpy as np
 from solver.body import GRAVITY_M_S2, JOINTS, LINKS
 from solver.conditions import EXTENSOR_SIGN, absolute, assist_shares, profile_at_nodes
 from solver.dynamics import continuous_functions
+from solver.limits import person_torque_limits
 from solver.scenario import Scenario
 from solver.solve import RawSolution, ipopt_version
 from solver.version import MODEL_VERSION, SOLVER_SETTINGS
@@ -332,6 +333,7 @@ class Solution:
             "assistance": self.assistance(),
             "phases": self.phases(),
             "peaks": self.peaks(),
+            "torque_limits_Nm": person_torque_limits(self.scenario),
             "solver": {
                 "status": chosen.stages[-1].status,
                 "success": chosen.success,

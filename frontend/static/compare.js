@@ -6,20 +6,22 @@ import {
   removeFromCompare, slug,
 } from "./common.js";
 import { StickFigure, TimeControl } from "./stick.js";
+import { renderPlainSummary } from "./summary.js";
 import {
   addTimeMarkers, comMarkerTraces, frameThrottle, moveComMarkers, moveTimeMarkers, PLOT_CONFIG, renderSummaryTable,
   summaryCsv,
 } from "./views.js";
 
 const FIGURES = [
-  ["torque_Nm", "Joint torques (N·m)"],
-  ["torque_Nm_per_kg", "Joint torques per body mass (N·m/kg)"],
+  ["torque_Nm_per_kg", "Joint torques per body mass (N·m/kg, both legs)"],
+  ["torque_Nm", "Joint torques (N·m, both legs)"],
   ["angle_deg", "Joint angles (deg)"],
+  ["grf_bw", "Ground reaction force (body weights)"],
+  ["cop_x_m", "Centre of pressure (m forward of the ankle)"],
+  ["com_m", "Centre of mass path (m)"],
   ["angular_velocity_deg_s", "Joint angular velocities (deg/s)"],
   ["grf_N", "Ground reaction force (N)"],
-  ["grf_bw", "Ground reaction force (body weights)"],
   ["seat_force_N", "Seat force (N)"],
-  ["com_m", "Centre of mass path (m)"],
 ];
 
 const $ = (id) => document.getElementById(id);
@@ -96,11 +98,12 @@ async function drawFigure(section, key, fig, results, tc) {
   else div.on("plotly_click", (d) => { const p = d.points?.[0]?.customdata; if (typeof p === "number") tc.set(p); });
 }
 
-function figureSection(key, title, results) {
+function figureSection(key, title, results, height) {
   const name = slug(`sts-${key}`);
   const section = el("section", { class: "card figure", id: `fig-${key}`, "aria-labelledby": `fig-${key}-h` },
     el("h2", { id: `fig-${key}-h` }, title),
-    el("div", { class: "plot", "data-figure": key, role: "img", "aria-label": `${title}, one line per solve` }));
+    el("div", { class: "plot", "data-figure": key, role: "img", "aria-label": `${title}, one line per solve`,
+      style: height ? `min-height:${height}px` : "" }));
   const png = el("button", { type: "button", class: "png", onclick: () =>
     window.Plotly.downloadImage(section.querySelector(".plot"), { format: "png", filename: name, scale: 2 }) },
   "Download PNG");
@@ -155,17 +158,32 @@ async function main() {
     el("span", { class: "swatch", style: `background:${color(i)}`, "aria-hidden": "true" }),
     el("span", { class: "solve-label", text: displayLabel(r.label, r.scenario_id) }))));
 
-  await plotlyReady();
+  renderPlainSummary($("plain-summary"), cmp.body.summary);
   const figs = cmp.body.figures;
   const order = [...FIGURES, ...Object.keys(figs).filter((k) => !FIGURES.some(([f]) => f === k)).map((k) => [k, k])];
   const box = $("figures");
-  for (const [key, title] of order) {
-    if (!figs[key]) continue;
-    const section = figureSection(key, title, results);
+  const sections = order.filter(([key]) => figs[key]).map(([key, title]) => {
+    const section = figureSection(key, title, results, Number(figs[key].layout?.height) || 0);
     box.append(section);
-    await drawFigure(section, key, figs[key], results, tc);
-  }
+    return [section, key];
+  });
+  await plotlyReady();
+  await drawProgressively(sections, (section, key) => drawFigure(section, key, figs[key], results, tc));
   document.body.dataset.ready = "compare";
+}
+
+// The figures on (or near) the screen first, then the others, yielding to the browser between two figures so that
+// each shows as soon as it is drawn (Plotly draws on the main thread; bench/compare.py measures both times).
+// requestIdleCallback was tried and cost up to its 200 ms timeout per figure on a busy page.
+async function drawProgressively(sections, draw) {
+  const near = (s) => s.getBoundingClientRect().top < window.innerHeight * 1.5;
+  const yieldToBrowser = () => new Promise((resolve) => setTimeout(resolve, 0));
+  const ordered = [...sections.filter(([s]) => near(s)), ...sections.filter(([s]) => !near(s))];
+  for (const [i, [section, key]] of ordered.entries()) {
+    if (i > 0) await yieldToBrowser();
+    await draw(section, key);
+    if (i === 0) document.body.dataset.firstFigure = "drawn";
+  }
 }
 
 main().catch((err) => {

@@ -5,6 +5,7 @@ import {
   addToCompare, API, apiJson, apiKey, clearCompare, color, compareUrl, COMPARE_MAX, displayLabel, el, escapeHtml, fmt,
   fmtG, getCompareSet, JOINT_NAMES, loadFields, PHASE_NAMES, problemText, rangeText, removeFromCompare, validateField,
 } from "./common.js";
+import { renderPlainSummary } from "./summary.js";
 import { StickFigure, TimeControl } from "./stick.js";
 import { addTimeMarkers, frameThrottle, moveTimeMarkers, PLOT_CONFIG, renderSummaryTable } from "./views.js";
 
@@ -374,16 +375,20 @@ function renderResult(solve) {
   const time = el("div", { class: "time", id: "result-time" });
   const summary = el("div", { id: "result-summary" });
   const summaryBox = el("details", { class: "summary-box" }, el("summary", {}, "All peaks and phase timings (table)"), summary);
+  const plain = el("section", { class: "plain-summary", id: "result-plain", "aria-labelledby": "result-plain-h", hidden: true },
+    el("h4", { id: "result-plain-h" }, "In plain words"), el("div", { id: "result-plain-summary" }));
   box.replaceChildren(
     el("h3", { class: "result-title" }, "Result: ", el("span", { class: "solve-label", text: name })),
     el("p", { class: "hint" }, `Solve ${solve.id.slice(0, 12)}…; ${res.scenario.num_nodes} nodes.`),
+    plain,
     el("div", { class: "actions" }, addBtn,
       el("a", { class: "button", href: solve.links.csv, download: "" }, "Download CSV"),
       el("a", { class: "button", href: solve.links.self }, "Result JSON"),
       el("a", { class: "button", id: "result-open-compare", href: compareUrl(getCompareSet().map((x) => x.id)) }, "Open comparison")),
     phases,
     el("div", { class: "result-grid" }, el("div", { class: "stick-panel" }, stick, time), plot),
-    peakList(res), summaryBox);
+    el("ul", { class: "phases peaks", id: "result-peaks" }), summaryBox);
+  showPlainWords(solve.id, res);
   renderSummaryTable(summary, [res], "Peaks and phase timings");
   const stickFig = new StickFigure(stick, [res]);
   const tc = new TimeControl(time, [res]);
@@ -397,13 +402,17 @@ function renderResult(solve) {
   box.scrollIntoView({ behavior: "smooth", block: "start" });
 }
 
-function peakList(res) {
-  const pj = res.peaks.joints;
-  const items = ["ankle", "knee", "hip"].filter((j) => pj[j]).map((j) =>
-    el("li", {}, el("strong", {}, `Peak ${JOINT_NAMES[j].toLowerCase()} torque: `),
-      `${fmt(pj[j].peak_abs_torque_Nm, 3)} N·m (${fmt(pj[j].peak_abs_torque_Nm_per_kg, 3)} N·m/kg)`));
-  items.push(el("li", {}, el("strong", {}, "Vertical GRF max: "), `${fmt(res.peaks.grf_vertical_max_bw, 3)} BW`));
-  return el("ul", { class: "phases peaks" }, ...items);
+// The plain-words summary and the peaks with their direction, per leg and per kg: both from the compare API's
+// summary (app/summary.py), the one place that words them.
+async function showPlainWords(id, res) {
+  const r = await apiJson(`${API}/compare?ids=${encodeURIComponent(id)}`);
+  if (!r.ok || !r.body.summary) return;
+  renderPlainSummary($("result-plain-summary"), r.body.summary);
+  const peaks = r.body.summary.solves[0].peaks;
+  const items = Object.entries(peaks).map(([j, p]) => el("li", {}, el("strong", {}, `Peak ${(JOINT_NAMES[j] ?? j).toLowerCase()} torque: `),
+    `${fmt(p.both, 3)} N·m ${p.direction} (both legs), ${fmt(p.per_kg_leg, 3)} N·m/kg per leg, at ${Number(p.pct).toFixed(0)} %`));
+  items.push(el("li", {}, el("strong", {}, "Vertical GRF max: "), `${fmt(res.peaks.grf_vertical_max_bw, 3)} BW (body weights)`));
+  $("result-peaks").replaceChildren(...items);
 }
 
 async function drawResultPlot(div, res) {

@@ -162,10 +162,11 @@ def test_two_presets_compared_on_the_dashboards(page, app_server, screenshots):
         assert page.locator(f"[data-figure='{key}'] .scatterlayer .trace path.js-line").count() >= 2, key
     # legend from the labels, and phase events marked
     legend = page.locator("[data-figure='torque_Nm'] .legend .legendtext").all_text_contents()
-    assert legend == labels
+    assert [t for t in legend if t != "literature range"] == labels
     shapes = page.eval_on_selector("[data-figure='torque_Nm']", "gd => gd.layout.shapes.length")
     assert shapes >= 6 * 2 * 3
     # summary table of peaks and phases, one column per solve
+    page.click("#summary-card summary")  # the table is folded under the plain-words summary
     head = page.locator("table.summary thead th .solve-label").all_inner_texts()
     assert head == labels
     assert "Seat-off" in page.inner_text("table.summary") and "Peak |torque|" in page.inner_text(
@@ -222,9 +223,10 @@ def test_a_label_with_html_is_text(page, app_server, screenshots):
     page.click("#open-compare")
     page.wait_for_selector("body[data-ready='compare']", timeout=60_000)
     assert page.locator("#solve-list .solve-label").all_inner_texts() == [HTML_LABEL]
-    assert page.locator("table.summary thead .solve-label").inner_text() == HTML_LABEL
+    assert page.locator("table.summary thead .solve-label").text_content() == HTML_LABEL
     # Plotly shows the (server-escaped) name as text too
-    assert page.locator("[data-figure='torque_Nm'] .legend .legendtext").all_text_contents() == [HTML_LABEL]
+    legend = page.locator("[data-figure='torque_Nm'] .legend .legendtext").all_text_contents()
+    assert [t for t in legend if t != "literature range"] == [HTML_LABEL]
     assert page.locator("main img, main b").count() == 0
     assert page.evaluate("window.__xss") is None
     assert not _real_errors(page), page.errors
@@ -275,7 +277,7 @@ def test_keyboard_only_and_no_internet(page, app_server, screenshots):
     assert page.inner_text("#result .solve-label") == "keyboard"
     # plotly.js comes from the app, cached; nothing came from the internet
     r = httpx.get(f"{app_server.base_url}/static/plotly.min.js")
-    assert r.status_code == 200 and "max-age" in r.headers["cache-control"] and len(r.content) > 1_000_000
+    assert r.status_code == 200 and "max-age" in r.headers["cache-control"] and len(r.content) > 500_000
     assert (
         httpx.get(
             f"{app_server.base_url}/static/plotly.min.js", headers={"If-None-Match": r.headers["etag"]}

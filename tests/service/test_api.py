@@ -213,9 +213,10 @@ def test_compare_returns_plotly_figures_with_escaped_labels(client, two_finished
     figs = body["figures"]
     assert {"torque_Nm", "angle_deg", "angular_velocity_deg_s", "grf_N", "grf_bw", "com_m", "seat_force_N"} <= set(figs)
     torque = figs["torque_Nm"]
-    assert len(torque["data"]) == 2 * 6
-    assert {t["name"] for t in torque["data"]} == set(body["labels"])
-    assert max(torque["data"][0]["x"]) == pytest.approx(100.0)
+    solves = [t for t in torque["data"] if t.get("legendgroup") != "literature"]  # literature bands apart
+    assert len(solves) == 2 * 6
+    assert {t["name"] for t in solves} == set(body["labels"])
+    assert max(solves[0]["x"]) == pytest.approx(100.0)
     assert "<script>" not in r.text
     assert any(s.get("type") == "line" for s in torque["layout"]["shapes"])  # phase events
     assert "% of movement" in json.dumps(torque["layout"])

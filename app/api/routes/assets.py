@@ -1,7 +1,9 @@
-"""Static assets of the pages: plotly.js from the Python plotly package, the frontend's CSS and JS, the field table.
+"""Static assets of the pages: plotly.js, the frontend's CSS and JS, the field table.
 
-Nothing is fetched from the internet: plotly.min.js is the one the installed plotly package ships. Our own files are
-revalidated on every load (ETag, `no-cache`); plotly.js is cached for a day (its URL carries the version too).
+Nothing is fetched from the internet. plotly.min.js is plotly.js's basic bundle vendored in frontend/vendor (scatter,
+bar, pie: all the pages draw; a quarter of the full bundle's evaluation time) while its version is the one the
+installed plotly package ships, else the package's full bundle. Our own files are revalidated on every load (ETag,
+`no-cache`); plotly.js is cached for a day (its URL carries the version too).
 """
 
 from __future__ import annotations
@@ -9,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -23,6 +26,7 @@ from solver.scenario import LABEL_MAX_CHARS, PAPER_SUBJECT_HEIGHT_M, PAPER_SUBJE
 router = APIRouter(include_in_schema=False)
 STATIC = Path(__file__).resolve().parents[3] / "frontend" / "static"
 PLOTLY_JS = Path(os.path.dirname(plotly.__file__)) / "package_data" / "plotly.min.js"
+PLOTLY_BASIC_JS = STATIC.parent / "vendor" / "plotly-basic.min.js"
 TYPES = {
     ".js": "text/javascript; charset=utf-8",
     ".css": "text/css; charset=utf-8",
@@ -46,9 +50,20 @@ def _conditional(request: Request, body: bytes, media_type: str, cache_control: 
     return Response(body, media_type=media_type, headers=headers)
 
 
+def plotly_js_version(head: bytes) -> str | None:
+    """The version in a plotly.js bundle's licence header: "plotly.js v4.1.1", "plotly.js (basic - minified) v4.1.1"."""
+    found = re.search(rb"plotly\.js[^\n]*? v(\d+\.\d+\.\d+)", head[:400])
+    return found.group(1).decode() if found else None
+
+
 @cache
 def _plotly_bytes() -> bytes:
-    return PLOTLY_JS.read_bytes()
+    full = PLOTLY_JS.read_bytes()
+    if PLOTLY_BASIC_JS.is_file():
+        basic = PLOTLY_BASIC_JS.read_bytes()
+        if plotly_js_version(basic) == plotly_js_version(full):
+            return basic
+    return full
 
 
 @router.api_route("/static/plotly.min.js", methods=["GET", "HEAD"])

@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
 from fastapi import APIRouter, Query
+from fastapi.responses import Response
 
-from app import solves
 from app.api.responses import INVALID, NOT_FINISHED, NOT_FOUND, UNAVAILABLE
+from app.compare_cache import compare_body
 from app.deps import ClientDep, RedisDep, SettingsDep
 from app.errors import Problem
 from app.figures import compare_figures
 from app.schemas import ComparePublic
+from app.summary import compare_summary
 
 IDS_PATTERN = r"^[^,]*[^,\s][^,]*(,[^,]*[^,\s][^,]*){0,11}$"
 router = APIRouter(tags=["compare"])
@@ -22,8 +24,9 @@ router = APIRouter(tags=["compare"])
     response_model=ComparePublic,
     summary="Figures comparing finished solves",
     description="Plotly figure JSON for joint torques (N·m and N·m/kg), joint angles, angular velocities, GRF "
-    "(N and BW), seat force and the centre of mass path; x axis % of the movement, phase events marked, legend "
-    "from the labels (HTML-escaped).",
+    "(N and BW), seat force, the centre of mass path and the centre of pressure; x axis % of the movement, phase "
+    "events marked, literature ranges as grey bands, legend from the labels (HTML-escaped); and the result in plain "
+    "words (`summary`). Built once per ordered set of ids and kept: results never change for an id.",
     responses={404: NOT_FOUND, 409: NOT_FINISHED, 422: INVALID, 503: UNAVAILABLE},
 )
 def compare(
@@ -39,22 +42,30 @@ def compare(
     client: ClientDep,
     conn: RedisDep,
     settings: SettingsDep,
-) -> ComparePublic:
+) -> Response:
+    wanted = _wanted(ids, settings.compare_max_ids)
+    # built once per ordered set of ids and this client's labels of them (results never change): app.compare_cache
+    return Response(compare_body(conn, wanted, client, _answer), media_type="application/json")
+
+
+def _answer(results: list[dict[str, Any]]) -> dict[str, Any]:
+    return {**compare_figures(results), "summary": compare_summary(results)}
+
+
+def _wanted(ids: str, most: int) -> list[str]:
     wanted = list(dict.fromkeys(i.strip() for i in ids.split(",") if i.strip()))
-    if not wanted or len(wanted) > settings.compare_max_ids:
+    if not wanted or len(wanted) > most:
         raise Problem(
             422,
             "Invalid request",
-            f"ids must list 1 to {settings.compare_max_ids} solve ids",
+            f"ids must list 1 to {most} solve ids",
             slug="validation",
             errors=[
                 {
                     "field": "ids",
                     "value": ids,
-                    "message": f"ids must list 1 to {settings.compare_max_ids} "
-                    f"comma-separated solve ids, got {len(wanted)}",
+                    "message": f"ids must list 1 to {most} comma-separated solve ids, got {len(wanted)}",
                 }
             ],
         )
-    results = solves.finished_results(conn, wanted, client)  # each with this client's label (app.labels)
-    return ComparePublic.model_validate(compare_figures(results))
+    return wanted

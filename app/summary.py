@@ -1,0 +1,258 @@
+"""The result in plain words, from the numbers themselves: for one solve and for a comparison.
+
+Every sentence the pages show comes from WORDING below (one place to reword); the numbers come from the result
+(peaks from the torque curves, seat-off from the phases, limits from torque_limits_Nm) and the literature from
+app.literature. Torques in results are both legs summed: per leg is half, per kg divides by the body mass.
+Directions: positive = extensor (ankle: plantarflexor), negative = flexor (ankle: dorsiflexor).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from app.literature import PEAK_EXTENSOR_PER_LEG, SEAT_OFF_PCT
+
+WORDING = {
+    "hardest": (
+        "The {joint} works hardest: its peak is {a_direction} torque of {per_kg_leg:.2f} N·m/kg per leg "
+        "({per_leg:.0f} N·m per leg, {both:.0f} N·m for both legs) at {pct:.0f} % of the movement."
+    ),
+    "peak": (
+        "Peak {joint} torque: {per_kg_leg:.2f} N·m/kg per leg ({both:.0f} N·m for both legs), {direction}, "
+        "at {pct:.0f} % of the movement."
+    ),
+    "band_within": (
+        "The peak {joint} extensor torque, {value:.2f} N·m/kg per leg, is within the {band} reported for natural "
+        "sit-to-stand ({source})."
+    ),
+    "band_above": (
+        "The peak {joint} extensor torque, {value:.2f} N·m/kg per leg, is above the {band} reported for natural "
+        "sit-to-stand ({source}): {ratio:.1f} times its upper end."
+    ),
+    "band_below": (
+        "The peak {joint} extensor torque, {value:.2f} N·m/kg per leg, is below the {band} reported for natural "
+        "sit-to-stand ({source})."
+    ),
+    "seat_off": (
+        "The person leaves the seat at {pct:.0f} % of the movement ({t:.2f} s); natural sit-to-stand: {band} "
+        "({source})."
+    ),
+    "no_seat_off": (
+        "The seat force never falls below 1 % of body weight: in this result the person does not leave the seat."
+    ),
+    "knee_flexor_early": (
+        "Before seat-off the knee torque is a flexor torque (up to {value:.0f} N·m for both legs, at {pct:.0f} % "
+        "of the movement), while the thighs still rest on the seat and the seat carries part of the weight; it "
+        "turns extensor at {turn:.0f} %, ahead of seat-off at {off:.0f} %."
+    ),
+    "at_limit": (
+        "The {joint} torque sits at its {side} limit of {limit:.0f} N·m (both legs) for {share:.0f} % of the "
+        "movement ({seconds:.2f} s, between {start:.0f} % and {end:.0f} %): the person's {joint} cannot do more, "
+        "and the other joints make up for it."
+    ),
+    "no_limit": "No joint torque reaches its limit.",
+    "limits_unknown": "This result does not record the torque limits (solved by an older version), so none is checked.",
+    "balance_within": (
+        "The centre of pressure stays within the foot (heel {heel:.2f} m to toe {toe:.2f} m forward of the ankle): "
+        "the rise keeps its balance."
+    ),
+    "balance_outside": (
+        "The centre of pressure leaves the foot (heel {heel:.2f} m to toe {toe:.2f} m forward of the ankle): "
+        "a real person would lose balance."
+    ),
+    "no_foot": (
+        "The model pins the ankle and has no foot, so balance is not checked: the centre of pressure runs from "
+        "{lo:.2f} to {hi:.2f} m forward of the ankle."
+    ),
+    "assist": "The device at the {joint} takes {value:.0f} % off the person's peak {joint} torque.",
+    "cmp_range": "{what} ranges from {lo} ({lo_label}) to {hi} ({hi_label}).",
+    "cmp_same": "{what} is {value} in every solve.",
+    "cmp_hardest": "The joint that works hardest differs: {which}.",
+}
+LEG_JOINTS = ("ankle", "knee", "hip")
+DIRECTIONS = {"ankle": ("plantarflexor", "dorsiflexor")}
+AT_LIMIT_REL = (
+    2e-3  # a torque within 0.2 % (or 0.1 N m) of its limit sits at it (IPOPT keeps bounds to ~1e-8)
+)
+
+
+def _direction(joint: str, value: float) -> str:
+    pos, neg = DIRECTIONS.get(joint, ("extensor", "flexor"))
+    return pos if value >= 0 else neg
+
+
+def _article(word: str) -> str:
+    return ("an " if word[0] in "aeiou" else "a ") + word
+
+
+def _peak(result: dict[str, Any], joint: str) -> dict[str, float | str]:
+    """The largest |torque| of a joint: signed value, direction, when, per leg and per kg."""
+    curve = result["torque_Nm"][joint]
+    k = max(range(len(curve)), key=lambda i: abs(curve[i]))
+    mass = float(result["body"]["total_mass_kg"])
+    both = float(curve[k])
+    return {
+        "joint": joint,
+        "both": abs(both),
+        "per_leg": abs(both) / 2,
+        "per_kg_leg": abs(both) / 2 / mass,
+        "direction": _direction(joint, both),
+        "a_direction": _article(_direction(joint, both)),
+        "pct": float(result["time_pct"][k]),
+    }
+
+
+def _literature(result: dict[str, Any], joint: str) -> str | None:
+    band = PEAK_EXTENSOR_PER_LEG.get(joint)
+    if band is None:
+        return None
+    value = max(0.0, max(result["torque_Nm"][joint])) / 2 / float(result["body"]["total_mass_kg"])
+    facts = {
+        "joint": joint,
+        "value": value,
+        "band": band.text(),
+        "source": band.source,
+        "ratio": value / band.high,
+    }
+    key = (
+        "band_within"
+        if band.low <= value <= band.high
+        else ("band_above" if value > band.high else "band_below")
+    )
+    return WORDING[key].format(**facts)
+
+
+def _seat_off(result: dict[str, Any]) -> str:
+    p = result["phases"]["seat_off"]
+    if p["pct"] is None:
+        return WORDING["no_seat_off"]
+    return WORDING["seat_off"].format(
+        pct=p["pct"], t=p["t_s"], band=SEAT_OFF_PCT.text(), source=SEAT_OFF_PCT.source
+    )
+
+
+def _knee_flexor_early(result: dict[str, Any]) -> str | None:
+    off = result["phases"]["seat_off"]["pct"]
+    pct, knee = result["time_pct"], result["torque_Nm"]["knee"]
+    before = [i for i, p in enumerate(pct) if off is not None and p < off]
+    if not before:
+        return None
+    k = min(before, key=lambda i: knee[i])
+    if knee[k] >= -0.05 * max(abs(v) for v in knee):  # a flexor dip worth naming: 5 % of the knee's peak
+        return None
+    turn = next((pct[i] for i in range(k, len(knee)) if knee[i] >= 0), pct[-1])
+    return WORDING["knee_flexor_early"].format(value=-knee[k], pct=pct[k], turn=turn, off=off)
+
+
+def torque_at_limits(result: dict[str, Any]) -> list[dict[str, Any]]:
+    """Per joint and side, the nodes where the person's torque sits at its limit: share, seconds, first and last %."""
+    limits = result.get("torque_limits_Nm")
+    if not limits:
+        return []
+    person = (result.get("assistance") or {}).get("person_torque_Nm") or result["torque_Nm"]
+    pct, t = result["time_pct"], result["time_s"]
+    step = (t[-1] - t[0]) / max(1, len(t) - 1)
+    out = []
+    for joint, lim in limits.items():
+        for side, bound in (("extensor", lim["max_Nm"]), ("flexor", lim["min_Nm"])):
+            tol = max(0.1, AT_LIMIT_REL * abs(bound))
+            at = [i for i, v in enumerate(person[joint]) if abs(v - bound) <= tol]
+            if at:
+                side_name = side if joint != "ankle" else DIRECTIONS["ankle"][side == "flexor"]
+                out.append(
+                    {
+                        "joint": joint,
+                        "side": side_name,
+                        "limit": abs(bound),
+                        "share": 100.0 * len(at) / len(pct),
+                        "seconds": len(at) * step,
+                        "start": pct[at[0]],
+                        "end": pct[at[-1]],
+                    }
+                )
+    return out
+
+
+def _limits(result: dict[str, Any]) -> list[str]:
+    if not result.get("torque_limits_Nm"):
+        return [WORDING["limits_unknown"]]
+    hits = torque_at_limits(result)
+    return [WORDING["at_limit"].format(**h) for h in hits] or [WORDING["no_limit"]]
+
+
+def _balance(result: dict[str, Any]) -> str | None:
+    foot, balance = result.get("foot"), result.get("balance")
+    if foot and balance:
+        key = "balance_within" if balance.get("cop_within_foot") else "balance_outside"
+        return WORDING[key].format(heel=foot["heel_x_m"], toe=foot["toe_x_m"])
+    cop = [c for c in result.get("cop_x_m", []) if c is not None]
+    return WORDING["no_foot"].format(lo=min(cop), hi=max(cop)) if cop else None
+
+
+def _assist(result: dict[str, Any]) -> list[str]:
+    red = ((result.get("assistance") or {}).get("reduction_pct") or {}).get("person_peak_torque") or {}
+    kinds = (result.get("assistance") or {}).get("kinds") or {}
+    return [WORDING["assist"].format(joint=j, value=red[j]) for j in kinds if j in red]
+
+
+def solve_summary(result: dict[str, Any]) -> dict[str, Any]:
+    """Sentences (in reading order) and the numbers they were made from."""
+    peaks = {j: _peak(result, j) for j in LEG_JOINTS}
+    hardest = max(peaks.values(), key=lambda p: float(p["per_kg_leg"]))
+    sentences = [WORDING["hardest"].format(**hardest)]
+    sentences += [WORDING["peak"].format(**p) for j, p in peaks.items() if j != hardest["joint"]]
+    sentences += [s for s in (_literature(result, "knee"), _literature(result, "hip")) if s]
+    sentences.append(_seat_off(result))
+    sentences += [s for s in (_knee_flexor_early(result),) if s]
+    sentences += _limits(result)
+    sentences += _assist(result)
+    sentences += [s for s in (_balance(result),) if s]
+    return {
+        "sentences": sentences,
+        "hardest_joint": hardest["joint"],
+        "peaks": peaks,
+        "at_limit": torque_at_limits(result),
+    }
+
+
+def _range(what: str, values: list[float], labels: list[str], fmt: str) -> str:
+    lo, hi = min(range(len(values)), key=values.__getitem__), max(range(len(values)), key=values.__getitem__)
+    if fmt.format(values[lo]) == fmt.format(values[hi]):
+        return WORDING["cmp_same"].format(what=what, value=fmt.format(values[lo]))
+    return WORDING["cmp_range"].format(
+        what=what,
+        lo=fmt.format(values[lo]),
+        lo_label=labels[lo],
+        hi=fmt.format(values[hi]),
+        hi_label=labels[hi],
+    )
+
+
+def compare_summary(results: list[dict[str, Any]]) -> dict[str, Any]:
+    """Per solve its own summary; across solves how seat-off, the leg joints' peaks and the GRF differ.
+
+    Labels enter the sentences as they are: text, which the pages show with textContent, never as HTML."""
+    labels = [str(r.get("label") or r["scenario_id"][:8]) for r in results]
+    per_solve = [{"label": lab, **solve_summary(r)} for r, lab in zip(results, labels, strict=True)]
+    across: list[str] = []
+    if len(results) > 1:
+        offs = [(r["phases"]["seat_off"]["pct"], lab) for r, lab in zip(results, labels, strict=True)]
+        known = [(v, lab) for v, lab in offs if v is not None]
+        if known:
+            across.append(
+                _range(
+                    "Seat-off", [v for v, _ in known], [lab for _, lab in known], "{:.0f} % of the movement"
+                )
+            )
+        for j in LEG_JOINTS:
+            vals = [float(s["peaks"][j]["per_kg_leg"]) for s in per_solve]
+            across.append(_range(f"The peak {j} torque", vals, labels, "{:.2f} N·m/kg per leg"))
+        grf = [float(r["peaks"]["grf_vertical_max_bw"]) for r in results]
+        across.append(_range("The peak vertical ground reaction force", grf, labels, "{:.2f} BW"))
+        hardest = {s["hardest_joint"] for s in per_solve}
+        if len(hardest) > 1:
+            which = "; ".join(
+                f"{lab}: {s['hardest_joint']}" for s, lab in zip(per_solve, labels, strict=True)
+            )
+            across.append(WORDING["cmp_hardest"].format(which=which))
+    return {"across": across, "solves": per_solve}

@@ -1,0 +1,96 @@
+"""The comparison's figures: built in linear time (no per-shape plotly revalidation), decluttered phase marks,
+literature bands with their sources, the centre of pressure against the foot, escaped labels."""
+
+from __future__ import annotations
+
+import json
+
+import plotly.graph_objects as go
+import pytest
+
+from app import figures
+from app.figures import compare_figures
+from app.literature import PEAK_EXTENSOR_PER_LEG, SEAT_OFF_PCT
+from tests.fake_result import fake_result
+
+
+def _many(n: int) -> list[dict]:
+    return [fake_result(sid=f"{i:064x}", label=f"solve {i}") for i in range(n)]
+
+
+def test_twelve_solves_never_revalidate_a_figure_per_shape(monkeypatch):
+    def refuse(*a, **k):
+        raise AssertionError("a per-call plotly method revalidates the whole figure")
+
+    for name in ("add_vline", "add_hline", "add_trace", "add_shape", "add_vrect", "add_hrect"):
+        monkeypatch.setattr(go.Figure, name, refuse, raising=True)
+    calls = []
+    real = figures.make_subplots
+    monkeypatch.setattr(figures, "make_subplots", lambda *a, **k: calls.append(k) or real(*a, **k))
+    figures._grid_layout_json.cache_clear()
+    compare_figures(_many(12))
+    compare_figures(_many(4))
+    assert len(calls) <= 2  # the joints' grid and the x/y grid, once each
+
+
+def test_shapes_and_traces_grow_linearly_and_phase_marks_stay_light():
+    one, twelve = compare_figures(_many(1))["figures"], compare_figures(_many(12))["figures"]
+    for key in ("torque_Nm", "angle_deg", "grf_bw"):
+        s1, s12 = len(one[key]["layout"]["shapes"]), len(twelve[key]["layout"]["shapes"])
+        assert s12 == 12 * s1
+        panels = len([k for k in one[key]["layout"] if k.startswith("xaxis")])
+        assert s1 == 3 * panels  # three events per solve and panel...
+        full = [s for s in one[key]["layout"]["shapes"] if s["y0"] == 0.0]
+        assert len(full) == panels  # ...of which only seat-off crosses the panel; the others are ticks at the top
+        assert all(s["y0"] > 0.9 for s in one[key]["layout"]["shapes"] if s not in full)
+
+
+def test_literature_bands_sit_on_the_knee_and_hip_with_their_source():
+    fig = compare_figures(_many(2))["figures"]["torque_Nm_per_kg"]
+    bands = [t for t in fig["data"] if t.get("legendgroup") == "literature"]
+    by_axis = {t["yaxis"]: t for t in bands if t["x"][0] == 0}
+    knee, hip = by_axis["y2"], by_axis["y3"]  # panels in the joints' order: ankle, knee, hip, ...
+    assert min(knee["y"]) == pytest.approx(2 * PEAK_EXTENSOR_PER_LEG["knee"].low)  # both legs: doubled
+    assert max(hip["y"]) == pytest.approx(2 * PEAK_EXTENSOR_PER_LEG["hip"].high)
+    assert "Kotake 1993" in knee["text"] and "per leg" in knee["text"] and "both legs" in knee["text"]
+    seat = [t for t in bands if t["x"][0] == SEAT_OFF_PCT.low]
+    assert len(seat) == 3 and "Scarborough 2007" in seat[0]["text"]  # the leg joints only
+    assert sum(t["showlegend"] for t in bands) == 1
+    assert "literature" not in json.dumps(compare_figures(_many(1))["figures"]["angle_deg"]["data"])
+
+
+def test_the_centre_of_pressure_is_drawn_against_the_foot_when_the_model_has_one():
+    without = compare_figures([fake_result()])["figures"]["cop_x_m"]
+    assert [t["name"] for t in without["data"]] == ["fake"]
+    assert "no foot" in without["layout"]["title"]["text"]
+    with_foot = compare_figures([fake_result(foot=True)])["figures"]["cop_x_m"]
+    outline = with_foot["data"][0]
+    assert outline["name"].startswith("the foot") and min(outline["y"]) == -0.05 and max(outline["y"]) == 0.2
+    assert with_foot["data"][1]["y"] == fake_result()["cop_x_m"]
+
+
+def test_labels_are_escaped_and_text_is_at_least_13_px():
+    body = compare_figures([fake_result(label='<img src=x onerror="x()"> & co')])
+    assert body["labels"] == ["&lt;img src=x onerror=&#34;x()&#34;&gt; &amp; co"]
+    assert "<img" not in json.dumps(body)
+    for fig in body["figures"].values():
+        assert fig["layout"]["font"]["size"] >= 13
+        assert fig["layout"]["legend"]["font"]["size"] >= 13
+
+
+def test_the_pages_get_the_basic_plotly_bundle_only_at_the_packages_version(monkeypatch, tmp_path):
+    from app.api.routes import assets
+
+    full = assets.PLOTLY_JS.read_bytes()
+    version = assets.plotly_js_version(full)
+    assert version and assets.plotly_js_version(assets.PLOTLY_BASIC_JS.read_bytes()) == version
+    assets._plotly_bytes.cache_clear()
+    try:
+        assert assets._plotly_bytes() == assets.PLOTLY_BASIC_JS.read_bytes()
+        other = tmp_path / "plotly-basic.min.js"
+        other.write_bytes(b"/**\n* plotly.js (basic - minified) v0.0.1\n*/\n")
+        monkeypatch.setattr(assets, "PLOTLY_BASIC_JS", other)
+        assets._plotly_bytes.cache_clear()
+        assert assets._plotly_bytes() == full  # another version: the package's full bundle
+    finally:
+        assets._plotly_bytes.cache_clear()
