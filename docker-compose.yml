@@ -3,7 +3,7 @@
 #   docker compose up -d --scale worker=4         # four solver workers against the one Redis
 # Times: the solver stops a whole solve at STS_SOLVER_TIME_LIMIT_S (checked at every IPOPT iteration), RQ kills a job
 # at STS_JOB_TIMEOUT_S, and the worker's stop grace period is longer than that, so that stopping or scaling down
-# lets a running solve finish (warm shutdown) instead of killing it.
+# lets a running solve finish (warm shutdown) or give its job back to the queue, instead of killing it.
 
 x-sts-image: &sts-image
   build: .
@@ -18,16 +18,20 @@ x-sts-environment: &sts-environment
 services:
   redis:
     image: redis:7.2-alpine
-    # AOF: the queue and the results (the cache) survive a restart; noeviction: Redis refuses writes when full
-    # rather than silently dropping queued jobs or results.
+    # AOF: the queue and the results survive a restart. maxmemory with volatile-lru: under pressure Redis evicts
+    # only keys with a TTL (results, seeds, labels, progress: a cache that can be rebuilt), never the queue or a
+    # queued job (they have none); with nothing evictable left it refuses writes (the API answers 503). As
+    # `sts serve` (STS_REDIS_MAXMEMORY).
     command:
       - redis-server
       - --appendonly
       - "yes"
       - --appendfsync
       - everysec
+      - --maxmemory
+      - 1gb
       - --maxmemory-policy
-      - noeviction
+      - volatile-lru
     volumes:
       - redis-data:/data
     # No ports: only the api and worker containers reach Redis, on the compose network.
@@ -41,7 +45,18 @@ services:
 
   api:
     <<: *sts-image
-    command: ["uvicorn", "app.main:app", "--host", "0.0.0.0", "--port", "8000", "--proxy-headers"]
+    # The API's own protocol closes slow clients (app/server.py, STS_REQUEST_READ_TIMEOUT_S); X-Forwarded-For is
+    # ignored (a client must not pick the address its rate limit is kept under). As `sts serve` runs it.
+    command:
+      - uvicorn
+      - app.main:app
+      - --host
+      - 0.0.0.0
+      - --port
+      - "8000"
+      - --http
+      - app.server:DeadlineProtocol
+      - --no-proxy-headers
     environment:
       <<: *sts-environment
     ports:
@@ -71,7 +86,8 @@ services:
     depends_on:
       redis:
         condition: service_healthy
-    # RQ: the first SIGINT is a warm shutdown (finish the running job, take no new one).
+    # The first SIGINT/SIGTERM is a warm shutdown: the running solve may finish within STS_SHUTDOWN_GRACE_S
+    # (330 s), then it goes back on the queue without spending a retry; no new job is taken.
     stop_signal: SIGINT
     # Longer than the longest solve (STS_JOB_TIMEOUT_S = 900 s, after which RQ kills the job anyway).
     stop_grace_period: 16m

@@ -58,6 +58,13 @@ class Settings(BaseSettings):
     # Retention: results and their seeds (worker), labels, study records and summaries (API) expire after this;
     # with Redis' maxmemory-policy volatile-lru only such keys are evicted, never the queue or a queued job.
     result_ttl_s: int = Field(RESULT_TTL_S, ge=0, description="0 = never expire")
+    # CPU-heavy request work (app/limits.py): compare figure builds at once per API process, and how long a
+    # request waits for a free slot before it is answered 503.
+    compare_max_concurrent: int = Field(1, ge=1)
+    compare_queue_wait_s: float = Field(10.0, ge=0)
+    # Slow clients (app/server.py): a request's headers and body must arrive within this, else the connection
+    # is closed (408 when nothing was answered on it yet).
+    request_read_timeout_s: float = Field(10.0, gt=0)
 
     @property
     def api_key_set(self) -> frozenset[str]:

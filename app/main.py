@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
@@ -12,6 +13,7 @@ from app.api.router import api_router
 from app.api.routes import pages, study_pages
 from app.config import get_settings
 from app.errors import install_error_handlers
+from app.limits import GIL_SWITCH_INTERVAL_S
 from app.middleware import HeadAsGetMiddleware
 from app.openapi import install_openapi
 from app.security import SecurityHeadersMiddleware
@@ -22,6 +24,7 @@ from worker import store
 @asynccontextmanager
 async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     s = get_settings()
+    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)  # short requests get the GIL between figure builds' slices
     app.state.redis = Redis.from_url(
         store.with_password(s.redis_url, s.redis_password),
         socket_timeout=s.redis_timeout_s,

@@ -3,9 +3,17 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictBool,
+    WithJsonSchema,
+    field_validator,
+    model_validator,
+)
 
 from app.schemas import ScenarioCreate, SolveErrorPublic, SolveStatus
 from solver.scenario import LABEL_MAX_CHARS, LABEL_PATTERN, text_problem
@@ -25,6 +33,18 @@ SweepField = Literal[
 ]
 StudyStatus = Literal["queued", "running", "finished", "failed"]
 PointStatus = Literal["queued", "started", "finished", "failed", "missing"]
+
+
+# Validated by the route (each value against its field's range, with a 422 naming it), so the Python type is Any;
+# the schema states what is accepted, for clients and fuzzers.
+_Number = Annotated[Any, WithJsonSchema({"type": "number"})]
+_NumberOrNull = Annotated[Any, WithJsonSchema({"anyOf": [{"type": "number"}, {"type": "null"}]})]
+_CountOrNull = Annotated[
+    Any,
+    WithJsonSchema(
+        {"anyOf": [{"type": "integer", "minimum": 2, "maximum": STUDY_MAX_POINTS}, {"type": "null"}]}
+    ),
+]
 
 
 def _is_number(v: Any) -> bool:
@@ -49,15 +69,15 @@ class SweepAxisCreate(BaseModel):
     )
 
     field: SweepField = Field(description="the scenario field to vary (any numeric scenario field)")
-    values: list[Any] | None = Field(
+    values: list[_Number] | None = Field(
         None,
         min_length=1,
         max_length=STUDY_MAX_POINTS,
         description="the values, each within the field's allowed range (sorted, duplicates dropped)",
     )
-    start: Any = Field(None, description="first value of an evenly spaced range")
-    stop: Any = Field(None, description="last value of the range (included)")
-    num: Any = Field(None, description=f"how many values, 2 to {STUDY_MAX_POINTS}")
+    start: _NumberOrNull = Field(None, description="first value of an evenly spaced range")
+    stop: _NumberOrNull = Field(None, description="last value of the range (included)")
+    num: _CountOrNull = Field(None, description=f"how many values, 2 to {STUDY_MAX_POINTS}")
 
     @model_validator(mode="after")
     def _values_or_range(self) -> SweepAxisCreate:
@@ -71,6 +91,8 @@ class SweepAxisCreate(BaseModel):
                 v = getattr(self, name)
                 if not _is_number(v) or not math.isfinite(v):
                     raise ValueError(f"{self.field}: {name} must be a finite number, got {v!r}")
+            if isinstance(self.num, float) and self.num.is_integer():
+                self.num = int(self.num)  # 28.0 is a whole number (JSON Schema's integer includes it)
             if (
                 not isinstance(self.num, int)
                 or isinstance(self.num, bool)

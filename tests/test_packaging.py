@@ -106,7 +106,9 @@ def test_redis_keeps_the_queue_and_results_and_stays_private():
     argv = _argv(redis["command"])
     assert argv[0] == "redis-server"
     assert argv[argv.index("--appendonly") + 1] == "yes", "AOF must be on"
-    assert argv[argv.index("--maxmemory-policy") + 1] == "noeviction"
+    # bounded memory: only keys with a TTL (results, a cache) are evicted, never the queue or a queued job
+    assert argv[argv.index("--maxmemory-policy") + 1] == "volatile-lru"
+    assert argv[argv.index("--maxmemory") + 1] == "1gb"
     assert "ports" not in redis, "Redis must not be published on the host"
     assert redis.get("healthcheck", {}).get("test"), "Redis needs a healthcheck"
     volumes = _compose().get("volumes") or {}

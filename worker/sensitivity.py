@@ -34,5 +34,7 @@ def run_sensitivity(scenario: dict[str, Any], time_limit_s: float | None = None)
             job.retries_left = 0
         raise RuntimeError(f"{exc.kind}: {exc.message}") from None
     result["scenario_id"] = sid
-    conn.set(store.sensitivity_key(sid), store.dumps(result))
+    conn.set(
+        store.sensitivity_key(sid), store.dumps(result), ex=settings.result_ttl_s or None
+    )  # a cache, as results
     return {"scenario_id": sid, "status": "finished", "key": store.sensitivity_key(sid)}

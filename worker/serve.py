@@ -18,6 +18,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from worker.settings import WorkerSettings
@@ -43,8 +44,13 @@ def wait_for_port(host: str, port: int, timeout_s: float, proc: subprocess.Popen
     return False
 
 
-def redis_server_args(port: int, workdir: str, persistent: bool, password: str | None = None) -> list[str]:
-    """redis-server's arguments for the service: loopback only, protected mode, noeviction, AOF when persistent."""
+def redis_server_args(
+    port: int, workdir: str, persistent: bool, password: str | None = None, maxmemory: str = "0"
+) -> list[str]:
+    """redis-server's arguments for the service: loopback only, protected mode, AOF when persistent, and
+    `maxmemory` with volatile-lru: only keys with a TTL (results, seeds, labels, progress: a cache that can be
+    rebuilt) are evicted, never the queue or a queued job (they have none); when nothing evictable is left a
+    write is refused (the API answers 503) instead of anything accepted being dropped."""
     persistence = (
         ["--appendonly", "yes", "--appendfsync", "everysec"] if persistent else ["--appendonly", "no"]
     )
@@ -58,8 +64,10 @@ def redis_server_args(port: int, workdir: str, persistent: bool, password: str |
         "yes",
         "--dir",
         workdir,
+        "--maxmemory",
+        maxmemory,
         "--maxmemory-policy",
-        "noeviction",
+        "volatile-lru",
         "--daemonize",
         "no",
         "--loglevel",
@@ -74,9 +82,13 @@ def redis_server_args(port: int, workdir: str, persistent: bool, password: str |
 
 
 def start_redis(
-    data_dir: str | None = None, port: int | None = None, password: str | None = None
-) -> tuple[subprocess.Popen, str, str | None]:
-    """A private redis-server on loopback; returns (process, url, temp dir to remove or None)."""
+    data_dir: str | None = None,
+    port: int | None = None,
+    password: str | None = None,
+    maxmemory: str = "0",
+) -> tuple[subprocess.Popen, str, str | None, list[str]]:
+    """A private redis-server on loopback; returns (process, url, temp dir to remove or None, its command: the
+    supervisor restarts it on the same port and directory, the workers and the API reconnect)."""
     exe = shutil.which("redis-server")
     if exe is None:
         raise SystemExit(
@@ -89,71 +101,143 @@ def start_redis(
         workdir = data_dir
     else:
         tmp = workdir = tempfile.mkdtemp(prefix="sts-redis-")
-    cmd = [exe, *redis_server_args(port, workdir, bool(data_dir), password)]
+    cmd = [exe, *redis_server_args(port, workdir, bool(data_dir), password, maxmemory)]
     proc = subprocess.Popen(cmd, start_new_session=True)
     if not wait_for_port("127.0.0.1", port, 10, proc):
         proc.kill()
         raise SystemExit(f"redis-server did not start on 127.0.0.1:{port}")
-    return proc, with_password(f"redis://127.0.0.1:{port}/0", password), tmp
+    return proc, with_password(f"redis://127.0.0.1:{port}/0", password), tmp, cmd
+
+
+@dataclass
+class Child:
+    """One supervised process: how to start it, and its restart history."""
+
+    group: str
+    cmd: list[str]
+    env: dict[str, str]
+    proc: subprocess.Popen | None = None
+    started_at: float = 0.0
+    failures: int = 0  # consecutive deaths within RESTART_RESET_S of a start
+    restart_at: float | None = None
+
+
+RESTART_RESET_S = 60.0  # a child that lived this long starts its backoff afresh when it dies
 
 
 class Supervisor:
-    """Children in their own sessions, so one Ctrl-C reaches us only and we stop them in order."""
+    """Children in their own sessions, so one Ctrl-C reaches us only and we stop them in order.
 
-    def __init__(self) -> None:
-        self.groups: list[tuple[str, list[subprocess.Popen]]] = []
+    `watch` restarts a child that dies (kill -9, a crash, an outage it did not survive) after a backoff that
+    doubles from `backoff_s` to `backoff_max_s` while it keeps dying soon after its start; the other children
+    keep running meanwhile (the API keeps answering while a worker is replaced). Every death and restart is
+    logged with the child's pid, exit status and the delay."""
+
+    def __init__(self, backoff_s: float = 1.0, backoff_max_s: float = 30.0) -> None:
+        self.children: list[Child] = []
         self.stopping = False
+        self.hurry = False  # a second signal while stopping: the workers were told to give their jobs back
+        self.backoff_s, self.backoff_max_s = backoff_s, backoff_max_s
+
+    def _spawn(self, child: Child) -> subprocess.Popen:
+        child.proc = subprocess.Popen(child.cmd, env=child.env, start_new_session=True)
+        child.started_at = time.monotonic()
+        child.restart_at = None
+        return child.proc
 
     def start(self, group: str, cmd: list[str], env: dict[str, str]) -> subprocess.Popen:
-        proc = subprocess.Popen(cmd, env=env, start_new_session=True)
-        for name, procs in self.groups:
-            if name == group:
-                procs.append(proc)
-                return proc
-        self.groups.append((group, [proc]))
-        return proc
+        child = Child(group, cmd, env)
+        self.children.append(child)
+        return self._spawn(child)
 
-    def adopt(self, group: str, proc: subprocess.Popen) -> None:
-        self.groups.append((group, [proc]))
+    def adopt(self, group: str, proc: subprocess.Popen, cmd: list[str] | None = None) -> None:
+        """A child started elsewhere (the private Redis); with `cmd` it is restarted like the others."""
+        child = Child(group, cmd or [], {}, proc=proc, started_at=time.monotonic())
+        self.children.append(child)
 
     def all(self) -> list[subprocess.Popen]:
-        return [p for _, procs in self.groups for p in procs]
+        return [c.proc for c in self.children if c.proc is not None]
 
-    def stop(self, order: list[str], grace_s: float = 5.0) -> None:
+    def procs(self, group: str) -> list[subprocess.Popen]:
+        return [c.proc for c in self.children if c.group == group and c.proc is not None]
+
+    def stop(self, order: list[str], grace_s: float = 5.0, worker_grace_s: float | None = None) -> None:
+        """Stop the groups in order. Workers get SIGTERM (RQ's warm shutdown: a running solve may finish within
+        the worker's own STS_SHUTDOWN_GRACE_S, then it is put back on the queue without spending a retry), then
+        a second SIGTERM (give the job back now), then SIGKILL."""
         self.stopping = True
-        by_name = dict(self.groups)
         for name in order:
-            procs = [p for p in by_name.get(name, []) if p.poll() is None]
+            procs = [p for p in self.procs(name) if p.poll() is None]
             for p in procs:
-                p.send_signal(signal.SIGTERM if name != "workers" else signal.SIGINT)
-            deadline = time.monotonic() + grace_s
+                p.send_signal(signal.SIGTERM)
+            wait_s = grace_s if name != "workers" or worker_grace_s is None else worker_grace_s + 10
+            deadline = time.monotonic() + wait_s
             for p in procs:
                 try:
-                    p.wait(timeout=max(0.1, deadline - time.monotonic()))
+                    while p.poll() is None and time.monotonic() < deadline:
+                        if self.hurry and name == "workers":  # told to give back: 10 s from now at most
+                            deadline = min(deadline, time.monotonic() + 10)
+                        time.sleep(0.1)
+                    p.wait(timeout=0.1)
                 except subprocess.TimeoutExpired:
-                    if name == "workers":  # second signal: RQ's cold shutdown (kills the work horse)
-                        p.send_signal(signal.SIGINT)
+                    if name == "workers":
+                        _log(f"worker pid {p.pid} still busy after {wait_s:.0f} s: giving its job back now")
+                        p.send_signal(signal.SIGTERM)
                         try:
-                            p.wait(timeout=3)
+                            p.wait(timeout=10)
                             continue
                         except subprocess.TimeoutExpired:
                             pass
+                    _log(f"{name} pid {p.pid} did not stop: killed")
                     p.kill()
                     p.wait(timeout=5)
 
-    def watch(self, stop_flag: list[bool]) -> str | None:
-        """Block until asked to stop or a child dies; returns the dead child's group, if any."""
+    def watch(self, stop_flag: list[bool], once: bool = False) -> None:
+        """Until asked to stop: restart every child that dies, with backoff (see the class docstring)."""
         while not stop_flag[0]:
-            for name, procs in self.groups:
-                for p in procs:
-                    if p.poll() is not None:
-                        return f"{name} (pid {p.pid}) exited with {p.returncode}"
+            now = time.monotonic()
+            for child in self.children:
+                proc = child.proc
+                if child.restart_at is not None:
+                    if now >= child.restart_at and not stop_flag[0]:
+                        self._spawn(child)
+                        _log(f"{child.group}: restarted as pid {child.proc.pid if child.proc else '?'}")
+                    continue
+                if proc is None or proc.poll() is None:
+                    continue
+                lived = now - child.started_at
+                child.failures = 1 if lived >= RESTART_RESET_S else child.failures + 1
+                delay = min(self.backoff_max_s, self.backoff_s * 2 ** (child.failures - 1))
+                code = proc.returncode
+                how = f"killed by signal {-code}" if code is not None and code < 0 else f"exited with {code}"
+                if not child.cmd:
+                    _log(f"{child.group} (pid {proc.pid}) {how}; it cannot be restarted from here")
+                    child.proc = None
+                    continue
+                _log(
+                    f"{child.group} (pid {proc.pid}) {how} after {lived:.1f} s; restarting in {delay:.1f} s "
+                    f"(death {child.failures} in a row)"
+                )
+                child.restart_at = now + delay
+            if once:
+                return
             time.sleep(0.2)
-        return None
 
 
-def _install_stop_handlers(flag: list[bool]) -> None:
+def _log(message: str) -> None:
+    print(f"{time.strftime('%H:%M:%S')} sts serve: {message}", file=sys.stderr, flush=True)
+
+
+def _install_stop_handlers(flag: list[bool], sup: Supervisor | None = None) -> None:
+    """The first Ctrl-C/SIGTERM stops the service (running solves may finish); a second one, while stopping,
+    has the workers give their jobs back to the queue at once."""
+
     def handler(signum: int, frame: object) -> None:
+        if flag[0] and sup is not None and sup.stopping and not sup.hurry:
+            sup.hurry = True
+            for p in sup.procs("workers"):
+                if p.poll() is None:
+                    p.send_signal(signal.SIGTERM)
         flag[0] = True
 
     signal.signal(signal.SIGINT, handler)
@@ -165,43 +249,53 @@ def worker_cmd(prepare: bool = True) -> list[str]:
     return cmd if prepare else [*cmd, "--no-prepare"]
 
 
+def api_cmd(host: str, port: int) -> list[str]:
+    """uvicorn with the API's own protocol (app/server.py: a read deadline per request, so slow clients are
+    closed) and without X-Forwarded-For (uvicorn trusts it from loopback: a local client could pick its own
+    address, the identity rate limits and caps are kept per). The same in docker-compose.yml."""
+    return [
+        sys.executable,
+        "-m",
+        "uvicorn",
+        "app.main:app",
+        "--host",
+        host,
+        "--port",
+        str(port),
+        "--http",
+        "app.server:DeadlineProtocol",
+        "--no-proxy-headers",
+        "--no-access-log",
+    ]
+
+
 def serve(host: str, port: int, workers: int, data_dir: str | None = None) -> int:
     env = dict(os.environ)
-    sup = Supervisor()
+    settings = WorkerSettings()
+    sup = Supervisor(settings.restart_backoff_s, settings.restart_backoff_max_s)
     stop = [False]
-    _install_stop_handlers(stop)
+    _install_stop_handlers(stop, sup)
     tmp = None
     redis_url = env.get("STS_REDIS_URL")
     try:
         if redis_url:
             print(f"using Redis at {redacted(redis_url)}", flush=True)
         else:
-            proc, redis_url, tmp = start_redis(data_dir, password=env.get("STS_REDIS_PASSWORD") or None)
-            sup.adopt("redis", proc)
+            password = env.get("STS_REDIS_PASSWORD") or None
+            proc, redis_url, tmp, cmd = start_redis(
+                data_dir, password=password, maxmemory=settings.redis_maxmemory
+            )
+            sup.adopt("redis", proc, cmd)
             env["STS_REDIS_URL"] = redis_url
             print(
                 f"started redis-server at {redacted(redis_url)} "
                 f"({'AOF in ' + data_dir if data_dir else 'ephemeral'}"
-                f"{', password required' if env.get('STS_REDIS_PASSWORD') else ''})",
+                f"{', password required' if password else ''}, maxmemory {settings.redis_maxmemory} volatile-lru)",
                 flush=True,
             )
         for _ in range(workers):
             sup.start("workers", worker_cmd(), env)
-        api = sup.start(
-            "api",
-            [
-                sys.executable,
-                "-m",
-                "uvicorn",
-                "app.main:app",
-                "--host",
-                host,
-                "--port",
-                str(port),
-                "--no-access-log",
-            ],
-            env,
-        )
+        api = sup.start("api", api_cmd(host, port), env)
         shown = "127.0.0.1" if host in ("0.0.0.0", "") else host
         if wait_for_port(shown, port, 30, api):
             print(
@@ -209,31 +303,29 @@ def serve(host: str, port: int, workers: int, data_dir: str | None = None) -> in
                 f"{workers} worker{'s' if workers != 1 else ''}; Ctrl-C stops)",
                 flush=True,
             )
-        died = sup.watch(stop)
-        if died:
-            print(f"stopping: {died}", file=sys.stderr, flush=True)
-        return 1 if died else 0
+        sup.watch(stop)
+        return 0
     finally:
         print("stopping the service...", flush=True)
-        sup.stop(["api", "workers", "redis"])
+        sup.stop(["api", "workers", "redis"], worker_grace_s=settings.shutdown_grace_s)
         if tmp:
             shutil.rmtree(tmp, ignore_errors=True)
         print("stopped", flush=True)
 
 
 def workers_only(count: int, prepare: bool = True) -> int:
-    """`sts worker --count N` with N > 1: N worker processes joining STS_REDIS_URL, supervised."""
+    """`sts worker --count N` with N > 1: N worker processes joining STS_REDIS_URL, supervised (restarted)."""
     settings = WorkerSettings()
     print(
         f"starting {count} workers on {redacted(settings.redis_url)} queue {settings.queue_name}", flush=True
     )
-    sup = Supervisor()
+    sup = Supervisor(settings.restart_backoff_s, settings.restart_backoff_max_s)
     stop = [False]
-    _install_stop_handlers(stop)
+    _install_stop_handlers(stop, sup)
     try:
         for _ in range(count):
             sup.start("workers", worker_cmd(prepare), dict(os.environ))
-        died = sup.watch(stop)
-        return 1 if died else 0
+        sup.watch(stop)
+        return 0
     finally:
-        sup.stop(["workers"])
+        sup.stop(["workers"], worker_grace_s=settings.shutdown_grace_s)

@@ -35,5 +35,19 @@ class WorkerSettings(BaseSettings):
     job_monitoring_interval_s: int = Field(5, ge=1)
     heartbeat_grace_s: int = Field(15, ge=2)
     maintenance_interval_s: int = Field(10, ge=1)
+    # Shutdown (SIGTERM/SIGINT): a running solve may finish for this long (default: the solver's limit plus the
+    # margin, so every solve can), then it is stopped and put back on the queue without spending a retry; a
+    # second signal gives it back at once.
+    shutdown_grace_s: float = Field(330.0, ge=0)
+    # A Redis outage: each command is retried for about this long before the error reaches RQ; after that the
+    # worker waits for Redis and rejoins the queue (it never quits over an outage).
+    redis_outage_s: float = Field(30.0, gt=0)
+    # sts serve's supervision: a dead worker (or API) is restarted after a backoff that doubles from
+    # restart_backoff_s up to restart_backoff_max_s while it keeps dying within a minute of its start.
+    restart_backoff_s: float = Field(1.0, gt=0)
+    restart_backoff_max_s: float = Field(30.0, gt=0)
+    # Redis memory (sts serve's private Redis): maxmemory with volatile-lru, so only keys with a TTL (results,
+    # seeds, labels, progress) are evicted, never the queue or a queued job; "0" = no limit.
+    redis_maxmemory: str = "1gb"
     prepare_num_nodes: int = 100  # the default scenario's node count, built (and compiled) at start
     warmup_solve: bool = True  # and solved once, unstored, so that forked work horses start warm

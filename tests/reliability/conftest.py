@@ -1,5 +1,6 @@
 """Real processes for the reliability tests: redis-server started with the service's own arguments
-(worker.serve.redis_server_args: loopback, noeviction, AOF when persistent), RQ workers (`sts worker`) and uvicorn.
+(worker.serve.redis_server_args: loopback, volatile-lru under maxmemory, AOF when persistent), RQ workers
+(`sts worker`) and the API as `sts serve` runs it (worker.serve.api_cmd).
 
 Everything listens on 127.0.0.1 only, every wait is bounded, and every process started here is stopped here.
 """
@@ -20,7 +21,7 @@ import httpx
 import pytest
 import redis
 
-from worker.serve import free_port, redis_server_args, wait_for_port
+from worker.serve import api_cmd, free_port, redis_server_args, wait_for_port
 
 REPO = Path(__file__).resolve().parents[2]
 CACHE_DIR = os.environ.get("STS_CACHE_DIR", str(REPO / ".sts-cache"))
@@ -40,6 +41,7 @@ class RedisProc:
     workdir: Path
     persistent: bool = False
     password: str | None = None
+    maxmemory: str = "0"
     port: int = field(default_factory=free_port)
     proc: subprocess.Popen | None = None
 
@@ -55,7 +57,7 @@ class RedisProc:
         exe = shutil.which("redis-server")
         if exe is None:
             pytest.skip("redis-server is not installed (./scripts/install installs it)")
-        args = redis_server_args(self.port, str(self.workdir), self.persistent, self.password)
+        args = redis_server_args(self.port, str(self.workdir), self.persistent, self.password, self.maxmemory)
         log = open(self.workdir / "redis.log", "a")  # noqa: SIM115 - closed with the process
         self.proc = subprocess.Popen([exe, *args], stdout=log, stderr=subprocess.STDOUT)
         assert wait_for_port("127.0.0.1", self.port, 10, self.proc), "redis-server did not start"
@@ -106,10 +108,12 @@ class Procs:
         self.apis: list[subprocess.Popen] = []
         self.redises: list[RedisProc] = []
 
-    def redis(self, persistent: bool = False, password: str | None = None, name: str = "redis") -> RedisProc:
+    def redis(
+        self, persistent: bool = False, password: str | None = None, name: str = "redis", maxmemory: str = "0"
+    ) -> RedisProc:
         workdir = self.tmp / name
         workdir.mkdir(exist_ok=True)
-        server = RedisProc(workdir, persistent=persistent, password=password)
+        server = RedisProc(workdir, persistent=persistent, password=password, maxmemory=maxmemory)
         server.start()
         self.redises.append(server)
         return server
@@ -148,17 +152,7 @@ class Procs:
         fh = open(log, "w")  # noqa: SIM115
         extra = {"STS_RATE_LIMIT_PER_MIN": "0", **env}
         proc = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "uvicorn",
-                "app.main:app",
-                "--host",
-                "127.0.0.1",
-                "--port",
-                str(port),
-                "--no-access-log",
-            ],
+            api_cmd("127.0.0.1", port),  # the server `sts serve` and compose run
             cwd=REPO,
             env=env_for(redis_url, **extra),
             stdout=fh,

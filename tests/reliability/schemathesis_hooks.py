@@ -13,7 +13,11 @@ from typing import Any
 
 import schemathesis
 
+from app.study_schemas import STUDY_MAX_POINTS
+from solver.scenario import RANGES
+
 SOLVES = "POST /api/v1/solves"
+STUDIES = "POST /api/v1/studies"
 JOINTS = ("knee", "hip")
 
 
@@ -27,15 +31,23 @@ def _rising(points: list[Any]) -> list[Any]:
 
 @schemathesis.hook
 def map_case(ctx: Any, case: Any) -> Any:
+    if ctx.operation is not None and ctx.operation.label == STUDIES:
+        return _study_case(case)
     if ctx.operation is None or ctx.operation.label != SOLVES:
         return case
     meta = case.meta
     body = case.body
     if meta is None or not meta.generation.mode.is_positive or not isinstance(body, dict):
         return case
+    _scenario_rules(body)
+    return case
+
+
+def _scenario_rules(body: dict[str, Any]) -> None:
+    """Rising pct in each profile, and a share or a profile per joint, not both (in place)."""
     profile = body.get("assist_profile")
     if not isinstance(profile, dict):
-        return case
+        return
     for joint in JOINTS:
         own = profile.get(joint)
         if not isinstance(own, dict) or not isinstance(own.get("points"), list) or len(own["points"]) < 2:
@@ -44,4 +56,56 @@ def map_case(ctx: Any, case: Any) -> Any:
         share = body.get(f"assist_{joint}_pct")
         if isinstance(share, int | float) and not isinstance(share, bool) and share > 0:
             body[f"assist_{joint}_pct"] = 0.0
+
+
+def _clamp(field: Any, v: Any) -> Any:
+    """A swept value inside its field's range; what is not a number is left as drawn."""
+    if field not in RANGES or isinstance(v, bool) or not isinstance(v, int | float) or v != v:
+        return v
+    lo, hi = float(RANGES[field][0]), float(RANGES[field][1])
+    out = min(max(float(v), lo), hi)
+    return round(out) if field == "num_nodes" else out
+
+
+def _study_case(case: Any) -> Any:
+    """A study's rules the schema cannot state (one axis schema for every field): each swept value has its
+    field's range, an axis gives values or start/stop/num, and the sweep has at most STUDY_MAX_POINTS points.
+    Positive cases are made to obey them, so that positive_data_acceptance guards the rest of POST /studies (and
+    `--checks all` can run without a per-operation exception); negative cases are left as drawn."""
+    meta, body = case.meta, case.body
+    if meta is None or not meta.generation.mode.is_positive or not isinstance(body, dict):
+        return case
+    sweep = body.get("sweep")
+    if not isinstance(sweep, list):
+        return case
+    if isinstance(body.get("base"), dict):
+        _scenario_rules(body["base"])
+    if (
+        len(sweep) == 2
+        and all(isinstance(a, dict) for a in sweep)
+        and sweep[0].get("field") == sweep[1].get("field")
+    ):
+        del sweep[1]  # the two swept fields must differ
+    budget = STUDY_MAX_POINTS
+    for axis in sweep:
+        if not isinstance(axis, dict):
+            continue
+        field = axis.get("field")
+        ranged = all(axis.get(k) is not None for k in ("start", "stop", "num"))
+        if axis.get("values") is None and not ranged:
+            axis["values"] = [RANGES[field][0] if field in RANGES else 1]  # values, or all of start/stop/num
+        if isinstance(axis.get("values"), list):
+            for key in ("start", "stop", "num"):
+                axis.pop(key, None)
+            values = [_clamp(field, v) for v in axis["values"]][: max(1, budget)]
+            axis["values"] = values
+            budget = max(1, budget // max(1, len(set(map(str, values)))))
+        else:
+            for key in ("start", "stop"):
+                if key in axis:
+                    axis[key] = _clamp(field, axis[key])
+            num = axis.get("num")
+            if isinstance(num, int) and not isinstance(num, bool):
+                axis["num"] = min(max(num, 2), max(2, budget))
+                budget = max(1, budget // axis["num"])
     return case

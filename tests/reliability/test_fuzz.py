@@ -24,21 +24,45 @@ HOOKS = Path(__file__).with_name("schemathesis_hooks.py")  # the rules JSON Sche
 BUDGET_S = 60
 
 
-def test_schemathesis_finds_no_server_error_and_no_schema_mismatch(procs: Procs, tmp_path: Path) -> None:
+# Both runs are kept: the first as it has run since the API had a fuzz test (every check through the config
+# file); the second with `--checks all` on the command line (issue 13), another seed and another example count.
+RUNS = {
+    "seed-20261214": {"seed": "20261214", "max_examples": "150", "checks_all": False, "max_time": BUDGET_S},
+    "seed-20261315-checks-all": {
+        "seed": "20261315",
+        "max_examples": "90",
+        "checks_all": True,
+        "max_time": 45,
+    },
+}
+
+
+@pytest.mark.parametrize("run", list(RUNS))
+def test_schemathesis_finds_no_server_error_and_no_schema_mismatch(
+    procs: Procs, tmp_path: Path, run: str
+) -> None:
     exe = shutil.which("schemathesis") or shutil.which("st")
     if exe is None:
         pytest.skip("schemathesis is not installed (pip install -e '.[test]')")
+    settings = RUNS[run]
     r = procs.redis()
-    base = procs.api(r.url, STS_API_KEYS="fuzz-key", STS_RATE_LIMIT_PER_MIN="100000")
+    base = procs.api(
+        r.url,
+        STS_API_KEYS="fuzz-key",
+        STS_RATE_LIMIT_PER_MIN="100000",
+        STS_CLIENT_MAX_QUEUED_JOBS="0",  # no worker drains the queue: the caps would answer 429 after 100 solves
+        STS_MAX_QUEUED_JOBS="0",
+    )
     cmd = [
         exe, "--config-file", str(CONFIG), "run", f"{base}/openapi.json",
+        *(["--checks", "all"] if settings["checks_all"] else []),
         "--phases", "examples,coverage,fuzzing,stateful",
-        "--max-examples", "150",
-        "--max-time", str(BUDGET_S),
+        "--max-examples", settings["max_examples"],
+        "--max-time", str(settings["max_time"]),
         "--exclude-path-regex", "/events$",
         "--header", "X-API-Key: fuzz-key",
         "--request-timeout", "10",
-        "--seed", "20261214",
+        "--seed", settings["seed"],
         "--generation-database", "none",
         "--no-color",
         "--report", "junit", "--report-dir", str(tmp_path / "report"),

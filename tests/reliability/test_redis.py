@@ -14,12 +14,14 @@ from worker import store
 from worker.serve import redis_server_args
 
 
-def test_the_service_redis_listens_on_loopback_only_with_noeviction_and_aof_when_persistent() -> None:
-    args = redis_server_args(6400, "/tmp/x", persistent=True)
+def test_the_service_redis_listens_on_loopback_only_with_volatile_lru_and_aof_when_persistent() -> None:
+    args = redis_server_args(6400, "/tmp/x", persistent=True, maxmemory="1gb")
     bind = args[args.index("--bind") + 1 : args.index("--protected-mode")]
     assert bind == ["127.0.0.1", "-::1"]  # loopback only; ::1 where the machine has IPv6
     assert args[args.index("--protected-mode") + 1] == "yes"
-    assert args[args.index("--maxmemory-policy") + 1] == "noeviction"
+    # only keys with a TTL (the results: a cache) are evicted under maxmemory, never the queue or a queued job
+    assert args[args.index("--maxmemory-policy") + 1] == "volatile-lru"
+    assert args[args.index("--maxmemory") + 1] == "1gb"
     assert args[args.index("--appendonly") + 1] == "yes"
     assert "--requirepass" not in args
     assert redis_server_args(6400, "/tmp/x", persistent=False)[-1] == "no"  # ephemeral: no AOF

@@ -1,7 +1,11 @@
 """The smaller points of issue 13 against the real server (uvicorn + redis-server): a null byte in a static path,
-405 with a real Allow header, HEAD on the API's GET routes, -0.0 == 0.0, result.json documented as an object."""
+405 with a real Allow header, HEAD on the API's GET routes, -0.0 == 0.0, result.json documented as an object,
+slow clients closed by the server."""
 
 from __future__ import annotations
+
+import socket
+import time
 
 import httpx
 from rq import Queue
@@ -50,3 +54,33 @@ def test_null_bytes_methods_head_and_negative_zero(procs: Procs) -> None:
         doc = client.get("/openapi.json").json()
         media = doc["paths"]["/api/v1/solves/{solve_id}/result.json"]["get"]["responses"]["200"]["content"]
         assert media["application/json"]["schema"]["type"] == "object"
+
+
+def _held_for(port: int, payload: bytes, limit_s: float) -> tuple[float, bytes]:
+    """Send `payload` (an incomplete request) and read until the server closes; (seconds held, what it sent)."""
+    with socket.create_connection(("127.0.0.1", port), timeout=limit_s) as sock:
+        t0 = time.monotonic()
+        if payload:
+            sock.sendall(payload)
+        got = b""
+        try:
+            while chunk := sock.recv(4096):
+                got += chunk
+        except TimeoutError:
+            return limit_s, got  # still open when we gave up
+        return time.monotonic() - t0, got
+
+
+def test_slow_clients_are_closed_by_the_server(procs: Procs) -> None:
+    r = procs.redis()
+    base = procs.api(r.url, STS_REQUEST_READ_TIMEOUT_S="1")
+    port = int(base.rsplit(":", 1)[1])
+    slow_headers = b"GET /api/v1/health HTTP/1.1\r\nHost: x\r\nX-Slow: "
+    slow_body = b"POST /api/v1/solves HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n{"
+    for payload, answer in ((slow_headers, b"408"), (slow_body, b""), (b"", b"408")):
+        held, got = _held_for(port, payload, 8)
+        assert held < 4, (payload[:20], held)
+        assert answer in got.split(b"\r\n", 1)[0], got[:100]
+    # a request that arrives in time is served as usual
+    with httpx.Client(base_url=base, timeout=10) as client:
+        assert client.get("/api/v1/health").status_code == 200

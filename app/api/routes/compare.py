@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Query
+from fastapi import APIRouter, Depends, Query
 from fastapi.responses import Response
 
 from app.api.responses import INVALID, NOT_FINISHED, NOT_FOUND, UNAVAILABLE
@@ -12,6 +12,7 @@ from app.compare_cache import compare_body
 from app.deps import ClientDep, RedisDep, SettingsDep
 from app.errors import Problem
 from app.figures import compare_figures
+from app.limits import compare_slot
 from app.schemas import ComparePublic
 from app.summary import compare_summary
 
@@ -28,6 +29,9 @@ router = APIRouter(tags=["compare"])
     "events marked, literature ranges as grey bands, legend from the labels (HTML-escaped); and the result in plain "
     "words (`summary`). Built once per ordered set of ids and kept: results never change for an id.",
     responses={404: NOT_FOUND, 409: NOT_FINISHED, 422: INVALID, 503: UNAVAILABLE},
+    dependencies=[
+        Depends(compare_slot)
+    ],  # bounded concurrency: /health and the rest stay fast (app/limits.py)
 )
 def compare(
     ids: Annotated[

@@ -59,10 +59,6 @@ _EXAMPLES: dict[str, Any] = {
             ],
         },
     },
-    "out_of_range": {
-        "summary": "rejected: 422, a swept value outside the field's range",
-        "value": {"sweep": [{"field": "seat_height_pct", "values": [60, 100]}]},
-    },
 }
 
 
@@ -85,7 +81,8 @@ def _public(conn: Any, study_id: str, client: str, settings: Any) -> dict[str, A
     response_model=StudyPublic,
     status_code=200,
     summary="Start a study (a sweep over one or two fields)",
-    description="Every generated scenario is validated (422 names the field, value and range); at most "
+    description="Every generated scenario is validated (422 names the field, value and range: e.g. "
+    "`seat_height_pct` swept over [60, 100] is refused, 60 being below 65); at most "
     f"{studies.STUDY_MAX_POINTS} solves. Each point is submitted as an ordinary, cached solve. `200` when every "
     "point is already finished, else `202` with `Location`. The same study gets the same id; posting it again "
     "resubmits failed points.",

@@ -1,0 +1,62 @@
+"""No request type starves the others: 40 concurrent compares (seconds of CPU each, in the API process) leave
+/health fast, because compare figure builds are bounded in concurrency (app/limits.py). Real uvicorn, worker and
+redis-server."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import httpx
+import pytest
+
+from tests.reliability.conftest import Procs, poll_until_done
+
+pytestmark = pytest.mark.slow
+CONCURRENT = 40
+HEALTH_MAX_S = 0.5
+
+
+def test_forty_concurrent_compares_leave_health_under_half_a_second(procs: Procs) -> None:
+    r = procs.redis()
+    procs.worker(r.url, prepare_nodes=100)
+    base = procs.api(r.url, STS_COMPARE_QUEUE_WAIT_S="60")
+    with httpx.Client(base_url=base, timeout=30) as client:
+        ids = []
+        for body in ({"num_nodes": 100, "duration_s": 1.4}, {"num_nodes": 100, "duration_s": 2.2}):
+            ids.append(client.post("/api/v1/solves", json=body).json()["id"])
+        for sid in ids:
+            assert poll_until_done(client, sid, 180)["status"] == "finished"
+        t0 = time.monotonic()
+        assert client.get("/api/v1/compare", params={"ids": ",".join(ids)}).status_code == 200
+        one = time.monotonic() - t0
+
+    codes: list[int] = []
+    retry_after_ok: list[bool] = []
+
+    def compare() -> None:
+        with httpx.Client(base_url=base, timeout=300) as c:
+            resp = c.get("/api/v1/compare", params={"ids": ",".join(ids)})
+            codes.append(resp.status_code)
+            if resp.status_code == 503:
+                retry_after_ok.append(int(resp.headers["Retry-After"]) >= 1)
+
+    threads = [threading.Thread(target=compare) for _ in range(CONCURRENT)]
+    for t in threads:
+        t.start()
+    latencies = []
+    with httpx.Client(base_url=base, timeout=30) as probe:
+        time.sleep(0.2)
+        while any(t.is_alive() for t in threads):
+            t0 = time.monotonic()
+            assert probe.get("/api/v1/health").status_code == 200
+            latencies.append(time.monotonic() - t0)
+            time.sleep(0.05)
+    for t in threads:
+        t.join(timeout=300)
+    print(f"one compare {one:.2f} s; /health during {CONCURRENT} compares: max {max(latencies):.3f} s over "
+          f"{len(latencies)} probes; answers {sorted(set(codes))}")  # fmt: skip
+    assert len(codes) == CONCURRENT and set(codes) <= {200, 503}, codes
+    assert all(retry_after_ok)
+    assert len(latencies) >= 5
+    assert max(latencies) < HEALTH_MAX_S, (max(latencies), one)
