@@ -3,7 +3,7 @@
 Building comparison figures costs seconds of CPU; run in the server's thread pool without a bound, 40 concurrent
 compares took every thread and /health waited 39 s for one. `cpu_slot` is a dependency that holds one of
 STS_COMPARE_MAX_CONCURRENT slots while the route runs: a request waits for a slot in the event loop (not in a
-thread) for at most STS_COMPARE_QUEUE_WAIT_S, and at most a few times as many wait as there are slots; beyond
+thread) for at most STS_COMPARE_QUEUE_WAIT_S, and at most WAITERS_PER_SLOT wait per slot; beyond
 that it is answered 503 with Retry-After at once. Every other route keeps the rest of the thread pool.
 """
 
@@ -19,7 +19,7 @@ from app.errors import Problem
 # The GIL switch interval of the API process (Python's default is 5 ms): a figure build holds the GIL in
 # 5 ms slices, and a short request such as /health needs it a few dozen times; at 1 ms it waits far less.
 GIL_SWITCH_INTERVAL_S = 0.001
-WAITERS_PER_SLOT = 4  # more waiting than this many per slot: 503 at once (a wait would only time out)
+WAITERS_PER_SLOT = 40  # more waiting than this many per slot: 503 at once (a wait would only time out)
 
 
 class CpuBound:

@@ -4,6 +4,7 @@ redis-server."""
 
 from __future__ import annotations
 
+import itertools
 import threading
 import time
 
@@ -23,31 +24,32 @@ def test_forty_concurrent_compares_leave_health_under_half_a_second(procs: Procs
     base = procs.api(r.url, STS_COMPARE_QUEUE_WAIT_S="60")
     with httpx.Client(base_url=base, timeout=30) as client:
         ids = []
-        for body in ({"num_nodes": 100, "duration_s": 1.4}, {"num_nodes": 100, "duration_s": 2.2}):
-            ids.append(client.post("/api/v1/solves", json=body).json()["id"])
+        for d in (1.4, 1.8, 2.2, 2.6):
+            ids.append(client.post("/api/v1/solves", json={"num_nodes": 100, "duration_s": d}).json()["id"])
         for sid in ids:
             assert poll_until_done(client, sid, 180)["status"] == "finished"
         t0 = time.monotonic()
         assert client.get("/api/v1/compare", params={"ids": ",".join(ids)}).status_code == 200
         one = time.monotonic() - t0
+    # 40 different orderings: each one a figure build (the answers are cached per ordered set of ids)
+    orders = [",".join(p) for n in (4, 3) for p in itertools.permutations(ids, n)][1 : CONCURRENT + 1]
 
     codes: list[int] = []
     retry_after_ok: list[bool] = []
 
-    def compare() -> None:
+    def compare(order: str) -> None:
         with httpx.Client(base_url=base, timeout=300) as c:
-            resp = c.get("/api/v1/compare", params={"ids": ",".join(ids)})
+            resp = c.get("/api/v1/compare", params={"ids": order})
             codes.append(resp.status_code)
             if resp.status_code == 503:
                 retry_after_ok.append(int(resp.headers["Retry-After"]) >= 1)
 
-    threads = [threading.Thread(target=compare) for _ in range(CONCURRENT)]
+    threads = [threading.Thread(target=compare, args=(order,)) for order in orders]
     for t in threads:
         t.start()
-    latencies = []
+    latencies: list[float] = []
     with httpx.Client(base_url=base, timeout=30) as probe:
-        time.sleep(0.2)
-        while any(t.is_alive() for t in threads):
+        while any(t.is_alive() for t in threads) or len(latencies) < 5:
             t0 = time.monotonic()
             assert probe.get("/api/v1/health").status_code == 200
             latencies.append(time.monotonic() - t0)
@@ -58,5 +60,4 @@ def test_forty_concurrent_compares_leave_health_under_half_a_second(procs: Procs
           f"{len(latencies)} probes; answers {sorted(set(codes))}")  # fmt: skip
     assert len(codes) == CONCURRENT and set(codes) <= {200, 503}, codes
     assert all(retry_after_ok)
-    assert len(latencies) >= 5
     assert max(latencies) < HEALTH_MAX_S, (max(latencies), one)

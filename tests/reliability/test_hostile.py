@@ -105,9 +105,13 @@ def test_an_impossible_scenario_fails_cleanly_with_its_reason_and_is_not_retried
         ok = client.post("/api/v1/solves", json={"num_nodes": 20, "label": label}).json()["id"]
         assert poll_until_done(client, ok, 120)["status"] == "finished"
         # where a label is shown (dashboard legends), it is text: HTML-escaped on the server
-        figures = client.get("/api/v1/compare", params={"ids": ok}).json()
+        resp = client.get("/api/v1/compare", params={"ids": ok})
+        figures = resp.json()
         assert figures["labels"] == ["&lt;img src=x onerror=alert(1)&gt;"]
-        assert label not in json.dumps(figures)
+        assert label not in json.dumps(figures["figures"])  # legends and hover text: escaped
+        assert (
+            "<img" not in resp.text
+        )  # the body's bytes never hold markup (the plain-words summary carries text)
 
 
 @pytest.mark.slow

@@ -8,9 +8,11 @@ import socket
 import time
 
 import httpx
+import pytest
 from rq import Queue
 
-from tests.reliability.conftest import Procs
+from tests.reliability.conftest import Procs, poll_until_done
+from worker import store
 
 
 def test_null_bytes_methods_head_and_negative_zero(procs: Procs) -> None:
@@ -84,3 +86,22 @@ def test_slow_clients_are_closed_by_the_server(procs: Procs) -> None:
     # a request that arrives in time is served as usual
     with httpx.Client(base_url=base, timeout=10) as client:
         assert client.get("/api/v1/health").status_code == 200
+
+
+@pytest.mark.slow
+def test_a_warm_started_points_sensitivity_is_found_under_its_scenario(procs: Procs) -> None:
+    r = procs.redis()
+    conn = r.client()
+    procs.worker(r.url)
+    with httpx.Client(base_url=procs.api(r.url), timeout=10) as client:
+        study = {"base": {"num_nodes": 20}, "sweep": [{"field": "duration_s", "values": [1.5, 1.6, 1.7]}]}
+        body = client.post("/api/v1/studies", json=study).json()
+        seeded = next(pt for pt in body["points"] if pt["seed_id"] is not None)
+        assert poll_until_done(client, seeded["solve_id"], 120)["status"] == "finished"
+        plain = client.get(f"/api/v1/solves/{seeded['solve_id']}").json()["result"]["scenario_id"]
+        assert plain != seeded["solve_id"]
+        # the task stores a sensitivity under the plain scenario id (it solves the scenario afresh)
+        conn.set(store.sensitivity_key(plain), store.dumps({"scenario_id": plain, "ranking": {}}))
+        got = client.get(f"/api/v1/solves/{seeded['solve_id']}/sensitivity").json()
+        assert got["status"] == "finished", got
+        assert client.post(f"/api/v1/solves/{seeded['solve_id']}/sensitivity").status_code == 200
