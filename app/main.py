@@ -10,7 +10,7 @@ from fastapi import FastAPI
 from redis import Redis
 
 from app.api.router import api_router
-from app.api.routes import pages, study_pages
+from app.api.routes import docs, pages, study_pages
 from app.config import get_settings
 from app.errors import install_error_handlers
 from app.limits import GIL_SWITCH_INTERVAL_S
@@ -41,11 +41,14 @@ app = FastAPI(
     description="Sit-to-stand optimal control as an API: submit a scenario, follow the solve, read the result. "
     "Errors are RFC 9457 application/problem+json.",
     lifespan=lifespan,
+    docs_url=None,  # /docs and /redoc from local files: app/api/routes/docs.py
+    redoc_url=None,
 )
 install_error_handlers(app)
 app.add_middleware(SecurityHeadersMiddleware)
 app.add_middleware(HeadAsGetMiddleware)
 install_openapi(app)
 app.include_router(api_router)
+app.include_router(docs.router)
 app.include_router(pages.router)
 app.include_router(study_pages.router)
