@@ -240,6 +240,58 @@ def disagreement(a: dict[str, dict[str, float]], b: dict[str, dict[str, float]])
     return worst
 
 
+AGREE_WITHIN = 0.25  # two sizeable entries agree when they differ by at most this share of the larger
+WHY = {
+    "seat_off_s": "seat-off is where the seat force crosses 1 % BW on the time grid; as the parameter changes the "
+    "crossing moves from node to node, which re-solves see and the NLP's derivative (active set held) does not",
+    "peak": "the peak may move to another node or to another local maximum, where a maximum is not differentiable",
+}
+
+
+def _why(output: str) -> str:
+    return WHY["seat_off_s"] if output == "seat_off_s" else WHY["peak"]
+
+
+def mark(fd: float | None, nlp: float | None, output: str) -> dict[str, Any]:
+    """Whether the two methods agree on one entry, and if not, why (the page marks such rows; a summary of
+    agreement counts only the rows that agree)."""
+    missing = [name for name, v in (("re-solves", fd), ("NLP", nlp)) if v is None or not np.isfinite(v)]
+    if missing:
+        reason = "a re-solve did not converge" if "re-solves" in missing else "the NLP method gave no value"
+        return {"agree": False, "relative_difference": None, "reason": reason}
+    assert fd is not None and nlp is not None
+    big = max(abs(fd), abs(nlp))
+    if big < SIZEABLE:
+        return {"agree": True, "relative_difference": None, "reason": None}
+    rel = abs(fd - nlp) / big
+    if fd * nlp < 0:
+        return {"agree": False, "relative_difference": rel, "reason": f"opposite signs: {_why(output)}"}
+    if rel > AGREE_WITHIN:
+        return {
+            "agree": False,
+            "relative_difference": rel,
+            "reason": f"differ by {100 * rel:.0f} %: {_why(output)}",
+        }
+    return {"agree": True, "relative_difference": rel, "reason": None}
+
+
+def agreement(fd: dict[str, dict[str, float]], nlp: dict[str, dict[str, float]]) -> dict[str, Any]:
+    """Per parameter and output the mark; and over the rows that agree, the largest relative difference."""
+    marks = {
+        name: {key: mark(fd[name].get(key), v, key) for key, v in row.items()} for name, row in nlp.items()
+    }
+    flat = [m for row in marks.values() for m in row.values()]
+    agreeing = [m["relative_difference"] or 0.0 for m in flat if m["agree"]]
+    return {
+        "marks": marks,
+        "entries": len(flat),
+        "agreeing": len(agreeing),
+        "disagreeing": len(flat) - len(agreeing),
+        "max_relative_difference_agreeing": max(agreeing, default=0.0),
+        "agree_within": AGREE_WITHIN,
+    }
+
+
 def sensitivities(sol: Solution) -> dict[str, Any]:
     """Both methods side by side, their largest disagreement, and the parameters ranked per output."""
     params = parameters()
@@ -256,6 +308,7 @@ def sensitivities(sol: Solution) -> dict[str, Any]:
             "differences": fd,
             "nlp": nlp,
             "max_relative_disagreement": disagreement(fd, nlp),
+            "agreement": agreement(fd, nlp),
             "ranking": {
                 k: [{"parameter": n, "sensitivity": v} for n, v in items] for k, items in ranking.items()
             },

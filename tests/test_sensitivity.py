@@ -22,6 +22,14 @@ def test_the_two_methods_agree_within_five_percent(solved):
     ranked = res["ranking"]["peak_torque_Nm:knee"]
     assert abs(ranked[0]["sensitivity"]) >= abs(ranked[-1]["sensitivity"])
     assert len(res["parameters"]) == 28
+    # every entry is judged; the opposite-sign ones are never counted as agreement
+    ag = res["agreement"]
+    assert ag["entries"] == 28 * len(res["outputs"]) == ag["agreeing"] + ag["disagreeing"]
+    for name, row in res["nlp"].items():
+        for key, v in row.items():
+            d = res["differences"][name][key]
+            if v is not None and d is not None and v * d < 0 and max(abs(v), abs(d)) >= 0.02:
+                assert ag["marks"][name][key]["agree"] is False
 
 
 def test_disagreement_can_fail():

@@ -14,11 +14,14 @@ async function draw() {
   const r = await apiJson(`${API}/solves/${encodeURIComponent(sid)}/sensitivity?output=${encodeURIComponent(output)}`);
   if (!r.ok || !r.body.figure) return;
   window.Plotly.react($("sens-chart"), r.body.figure.data, r.body.figure.layout, { responsive: true });
-  const rows = table.ranking[output].slice(0, 15).map((row) =>
-    el("tr", {},
-      el("th", { scope: "row" }, row.parameter),
-      el("td", {}, row.sensitivity === null ? "–" : row.sensitivity.toFixed(3)),
-      el("td", {}, (table.differences[row.parameter][output] ?? NaN).toFixed(3))));
+  const num = (v) => (v === null || v === undefined ? "–" : v.toFixed(3));
+  const rows = r.body.rows.map((row) => {
+    const bad = row.mark && !row.mark.agree;
+    return el("tr", { class: bad ? "disagree" : "" },
+      el("th", { scope: "row", title: row.parameter }, `${bad ? "⚠ " : ""}${row.name}`),
+      el("td", {}, num(row.nlp)), el("td", {}, num(row.differences)),
+      el("td", {}, !row.mark ? "not compared" : bad ? `disagree: ${row.mark.reason}` : "agree"));
+  });
   $("sens-table").querySelector("tbody").replaceChildren(...rows);
   $("sens-table").hidden = false;
 }
@@ -45,7 +48,8 @@ async function main() {
     body = (await apiJson(`${API}/solves/${sid}/sensitivity`)).body;
   }
   table = body.sensitivity;
-  status(`Done. The two methods agree within ${(100 * table.max_relative_disagreement).toFixed(2)} %.`);
+  const first = await apiJson(`${API}/solves/${sid}/sensitivity?output=${encodeURIComponent($("sens-output").value)}`);
+  status(`Done. ${first.body.agreement}`);
   await draw();
 }
 

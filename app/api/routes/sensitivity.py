@@ -18,6 +18,7 @@ from app import solves
 from app.api.responses import NOT_FINISHED, NOT_FOUND, RATE_LIMITED, UNAVAILABLE
 from app.deps import ClientDep, RedisDep, SettingsDep, SolveIdPath
 from app.errors import Problem
+from app.names import friendly
 from app.security import admit
 from worker import store
 
@@ -35,23 +36,56 @@ def _finished_scenario(conn: Any, sid: str) -> tuple[dict[str, Any], str]:
     return result["scenario"], str(result.get("scenario_id") or sid)
 
 
+def _rows(table: dict[str, Any], output: str, most: int = 15) -> list[dict[str, Any]]:
+    """The parameters ranked by the larger |sensitivity| of the two methods, each with its agreement mark."""
+    marks = (table.get("agreement") or {}).get("marks") or {}
+    rows = []
+    for p in table["parameters"]:
+        name = p["name"]
+        nlp, fd = table["nlp"][name].get(output), table["differences"][name].get(output)
+        if nlp is None and fd is None:
+            continue
+        mark = marks.get(name, {}).get(output)
+        rows.append({"parameter": name, "nlp": nlp, "differences": fd, "mark": mark})
+    rows.sort(key=lambda r: -max(abs(r["nlp"] or 0.0), abs(r["differences"] or 0.0)))
+    return rows[:most]
+
+
 def ranked_figure(table: dict[str, Any], output: str) -> dict[str, Any]:
-    """Horizontal bars, largest |sensitivity| on top, from the NLP method (the differences agree with it)."""
-    rows = [r for r in table["ranking"].get(output, []) if r["sensitivity"] is not None][:15]
-    rows.reverse()
+    """Both methods side by side per parameter, largest on top; a row where they disagree is hatched and its name
+    flagged, its reason on hover (issue 12: the chart showed the NLP values only, agreement or not)."""
+    rows = list(reversed(_rows(table, output)))
+    flag = ["" if (r["mark"] or {}).get("agree", True) else "⚠ " for r in rows]
+    names = [f + html.escape(friendly(r["parameter"])) for f, r in zip(flag, rows, strict=True)]
+    why = [html.escape((r["mark"] or {}).get("reason") or "the methods agree") for r in rows]
+    pattern = {"shape": ["/" if f else "" for f in flag]}
     fig = go.Figure(
-        go.Bar(
-            x=[r["sensitivity"] for r in rows],
-            y=[html.escape(r["parameter"]) for r in rows],
-            orientation="h",
-            marker_color=["#c0392b" if r["sensitivity"] > 0 else "#2e86c1" for r in rows],
-        )
+        [
+            go.Bar(
+                x=[r[key] for r in rows],
+                y=names,
+                orientation="h",
+                name=label,
+                marker_color=color,
+                marker_pattern=pattern,
+                customdata=why,
+                hovertemplate="%{y}: %{x:.3f} % per %<br>%{customdata}<extra>" + label + "</extra>",
+            )
+            for key, label, color in (
+                ("nlp", "NLP sensitivity", "#1f5fbf"),
+                ("differences", "re-solves", "#e67e22"),
+            )
+        ]
     )
     fig.update_layout(
-        title=f"Sensitivity of {html.escape(output)} (% per % of the parameter)",
-        xaxis_title="normalized sensitivity",
-        height=120 + 24 * len(rows),
-        margin={"l": 180},
+        title=f"Sensitivity of the {html.escape(friendly(output).lower())} (% per % of the parameter)"
+        "<br><sup>⚠ and hatched: the two methods disagree (hover for why)</sup>",
+        xaxis_title="normalized sensitivity (% change of the output per % change of the parameter)",
+        barmode="group",
+        height=160 + 40 * len(rows),
+        margin={"l": 240, "t": 90},
+        font={"size": 14},
+        legend={"orientation": "h", "y": -0.08, "yanchor": "top"},
     )
     return json.loads(fig.to_json())
 
@@ -80,7 +114,25 @@ def _body(sid: str, st: dict[str, Any], output: str) -> dict[str, Any]:
     }
     if st.get("sensitivity") is not None:
         body["figure"] = ranked_figure(st["sensitivity"], output)
+        body["rows"] = [{**r, "name": friendly(r["parameter"])} for r in _rows(st["sensitivity"], output)]
+        body["agreement"] = agreement_text(st["sensitivity"])
     return body
+
+
+def agreement_text(table: dict[str, Any]) -> str:
+    """What the page says about the two methods: agreement only over the rows that agree, the others counted."""
+    ag = table.get("agreement")
+    if not ag:
+        return (
+            "The two methods were not compared entry by entry for this table (computed by an older version)."
+        )
+    text = (
+        f"The two methods agree within {100 * ag['max_relative_difference_agreeing']:.1f} % on {ag['agreeing']} "
+        f"of {ag['entries']} entries"
+    )
+    if ag["disagreeing"]:
+        return text + f"; {ag['disagreeing']} disagree and are marked ⚠ (the reason is beside each)."
+    return text + "."
 
 
 @router.post(
