@@ -47,6 +47,11 @@ class ProgressPublic(BaseModel):
     elapsed_s: float = Field(description="seconds since the solve started")
     stage: int | None = Field(None, description="current stage (start x contact width), 1-based")
     stages: int | None = Field(None, description="number of stages")
+    activity: str | None = Field(None, description="compiling, searching or refining (when the solver says)")
+    num_nodes: int | None = Field(None, description="the node count of the current stage")
+    starts: int | None = Field(None, description="how many ways to rise are being tried (while searching)")
+    fraction: float | None = Field(None, description="share of the solve done, 0 to 1, never decreasing")
+    text: str | None = Field(None, description="what the solver is doing, in words (worker/progress.py)")
 
 
 class SolveErrorPublic(BaseModel):

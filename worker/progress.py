@@ -1,4 +1,10 @@
-"""Progress of a running solve, written to Redis while IPOPT iterates (throttled, the last one always written)."""
+"""Progress of a running solve, written to Redis while IPOPT iterates (throttled, the last one always written).
+
+Each report keeps the solver's keys (iteration, objective, stage, stages; and, from Model 2.0 on, `activity`,
+`num_nodes`, `starts`, `fraction`) and gains two in human terms: `text` ("Compiling the solver for 150 nodes (once)",
+"Trying 3 ways to rise", "Refining the best at 100 nodes"; "Solving" while the solver names no activity) and
+`fraction`, which never decreases over a solve (the solver's own when it gives one, else the stages done).
+"""
 
 from __future__ import annotations
 
@@ -8,6 +14,31 @@ from typing import Any
 from redis import Redis
 
 from worker import store
+
+WORDS = {
+    "compiling": "Compiling the solver for {num_nodes} nodes (once per node count)",
+    "searching": "Trying {starts} ways to rise",
+    "refining": "Refining the best at {num_nodes} nodes",
+    None: "Solving",
+}
+
+
+def human_text(report: dict[str, Any]) -> str:
+    """The activity in words, from the solver's keys; the generic word when a key it needs is missing."""
+    activity = report.get("activity")
+    try:
+        return WORDS.get(activity, WORDS[None]).format(**report)
+    except (KeyError, IndexError):
+        return WORDS[None]
+
+
+def raw_fraction(report: dict[str, Any]) -> float:
+    if isinstance(report.get("fraction"), (int, float)):
+        return min(1.0, max(0.0, float(report["fraction"])))
+    stage, stages = report.get("stage"), report.get("stages")
+    if isinstance(stage, int) and isinstance(stages, int) and stages > 0:
+        return min(1.0, max(0.0, (stage - 1) / stages))
+    return 0.0
 
 
 class ProgressWriter:
@@ -32,9 +63,12 @@ class ProgressWriter:
         self.writes = 0
         self._last_write = float("-inf")
         self._pending: dict[str, Any] | None = None
+        self._fraction = 0.0
 
     def __call__(self, report: dict[str, Any]) -> None:
+        self._fraction = max(self._fraction, raw_fraction(report))  # the bar only moves forward
         self._pending = {k: _plain(v) for k, v in report.items()}
+        self._pending.update(text=human_text(report), fraction=self._fraction)
         now = self.clock()
         if now - self._last_write >= self.interval_s:
             self._write(now)

@@ -206,13 +206,19 @@ function showRun() {
   $("result").replaceChildren();
   $("progress-facts").replaceChildren();
   $("progress").dataset.progressEvents = "0";
+  resetProgress();
 }
 
+// The bar only moves forward during a solve (showRun resets it); `value` of `max`.
 function setProgress(text, value, max) {
   $("progress-text").textContent = text;
   const bar = $("progress-bar");
-  bar.max = max || 1;
-  bar.value = value || 0;
+  bar.max = 1;
+  bar.value = Math.max(Number(bar.value) || 0, Math.min(1, (value || 0) / (max || 1)));
+}
+
+function resetProgress() {
+  $("progress-bar").value = 0;
 }
 
 function showFacts(p) {
@@ -229,8 +235,9 @@ function showFacts(p) {
 function onProgress(p) {
   const box = $("progress");
   box.dataset.progressEvents = String(Number(box.dataset.progressEvents) + 1);
-  setProgress(`Solving: IPOPT iteration ${p.iteration}${p.stage ? `, stage ${p.stage} of ${p.stages}` : ""}`,
-    p.stage ? p.stage - 1 : 0, p.stages || 1);
+  // in human terms (worker/progress.py words them); the IPOPT details sit behind the disclosure
+  const fraction = typeof p.fraction === "number" ? p.fraction : (p.stage ? (p.stage - 1) / (p.stages || 1) : 0);
+  setProgress(`${p.text ?? "Solving"}…`, fraction, 1);
   showFacts(p);
 }
 
@@ -295,8 +302,10 @@ function showFinal(solve) {
   }
   const res = solve.result;
   const s = res.solver;
-  setProgress(`Finished: ${s.iterations} IPOPT iterations, ${Number(s.wall_time_s).toFixed(2)} s (${s.status})`, 1, 1);
-  const facts = [["IPOPT iterations", s.iterations], ["Objective", fmt(s.objective, 6)],
+  const total = s.iterations_total ?? s.iterations_all_starts ?? s.iterations;
+  setProgress(`Finished in ${Number(s.wall_time_s).toFixed(2)} s: ${total} IPOPT iterations in all`, 1, 1);
+  const facts = [["IPOPT iterations (all starts and stages)", total],
+    ["IPOPT iterations (the chosen start)", s.iterations_chosen ?? s.iterations], ["Objective", fmt(s.objective, 6)],
     ["Max dynamics residual", `${Number(s.max_dynamics_residual_Nm).toExponential(2)} N·m`],
     ["Wall time", `${Number(s.wall_time_s).toFixed(2)} s`], ["Solver status", s.status]];
   $("progress-facts").replaceChildren(...facts.flatMap(([k, v]) => [el("dt", {}, k), el("dd", {}, String(v))]));
@@ -428,7 +437,7 @@ async function drawResultPlot(div, res) {
       shapes.push({ type: "line", xref: "x", yref: "y domain", x0: p, x1: p, y0: 0, y1: 1, line: { dash: d, color: "#666", width: 1 } });
     }
   }
-  const layout = { title: { text: "Joint torques (extensor +)<br><sup>dotted: seat-off, dashed: max dorsiflexion, dash-dot: end of extension</sup>" },
+  const layout = { title: { text: "Joint torques per body mass, both legs (extensor +, ankle plantarflexor +)<br><sup>dotted: seat-off, dashed: max dorsiflexion, dash-dot: end of extension</sup>" },
     xaxis: { title: { text: "% of movement" }, range: [0, 100] }, yaxis: { title: { text: "N·m/kg" } },
     template: undefined, margin: { t: 70, r: 10, l: 60, b: 50 }, shapes, legend: { orientation: "h", y: -0.25 },
     height: 380 };

@@ -36,6 +36,6 @@ def test_sensitivity_is_computed_by_a_worker_and_ranked(sclient):
     assert bars["type"] == "bar" and len(bars["x"]) == 15
     assert abs(bars["x"][-1]) >= abs(bars["x"][0])  # ranked: the largest on top
     hip = sclient.get(f"/api/v1/solves/{sid}/sensitivity", params={"output": "peak_grf_N"}).json()
-    assert "peak_grf_N" in hip["figure"]["layout"]["title"]["text"]
+    assert "peak vertical ground reaction force" in hip["figure"]["layout"]["title"]["text"]  # app/names.py
     assert sclient.get(f"/api/v1/solves/{sid}/sensitivity", params={"output": "nonsense"}).status_code == 422
     assert sclient.post(f"/api/v1/solves/{'0' * 64}/sensitivity").status_code == 404
