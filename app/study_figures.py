@@ -12,7 +12,9 @@ from typing import Any
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
-from app.figures import _colors
+from app.figures import FONT, _band_trace, _colors
+from app.literature import PEAK_EXTENSOR_PER_LEG, SEAT_OFF_PCT
+from app.names import friendly
 from solver.scenario import RANGES
 
 
@@ -21,8 +23,9 @@ def _esc(text: Any) -> str:
 
 
 def axis_title(field: str) -> str:
+    """The friendly name with its unit (app/names.py); the API's field name is in the page's dropdown."""
     unit = RANGES[field][2] if field in RANGES else ""
-    return f"{field} ({unit})" if unit else field
+    return f"{friendly(field)} ({unit})" if unit else friendly(field)
 
 
 def _groups(summary: dict[str, Any]) -> list[tuple[str, list[dict[str, Any]]]]:
@@ -45,11 +48,13 @@ def _layout(fig: go.Figure, title: str, x_title: str, y_title: str, height: int 
         title={"text": title},
         template="plotly_white",
         height=height,
-        legend={"orientation": "h", "x": 0, "xanchor": "left", "yanchor": "top", "y": -0.22},
+        legend={"orientation": "h", "x": 0, "xanchor": "left", "yanchor": "top", "y": -0.22, "font": FONT},
         margin={"t": 70, "b": 110, "l": 60, "r": 20},
+        font=FONT,
     )
     fig.update_xaxes(title_text=x_title)
-    fig.update_yaxes(title_text=y_title)
+    # from zero: an autoscaled 1.35-1.39 BW made a 3 % change look dramatic (issue 12)
+    fig.update_yaxes(title_text=y_title, rangemode="tozero")
 
 
 def _scalar(summary: dict[str, Any], key: str, title: str, unit: str) -> go.Figure:
@@ -67,7 +72,13 @@ def _scalar(summary: dict[str, Any], key: str, title: str, unit: str) -> go.Figu
             )
         )
     _layout(fig, title, axis_title(x_field), unit)
-    fig.update_layout(showlegend=len(_groups(summary)) > 1)
+    xs = [p["values"][x_field] for p in summary["points"]]
+    if key == "seat_off_pct" and xs:
+        lo, hi, b = min(xs), max(xs), SEAT_OFF_PCT
+        fig.add_trace(
+            _band_trace(0, [lo, hi, hi, lo, lo], [b.low, b.low, b.high, b.high, b.low], b, b.text(), True)
+        )
+    fig.update_layout(showlegend=len(_groups(summary)) > 1 or key == "seat_off_pct")
     return fig
 
 
@@ -92,6 +103,15 @@ def _per_joint(summary: dict[str, Any], key: str, title: str, unit: str) -> go.F
                 row=k // 3 + 1,
                 col=k % 3 + 1,
             )
+    xs = [p["values"][x_field] for p in summary["points"]]
+    if key == "peak_torque_Nm_per_kg" and xs:
+        lo, hi = min(xs), max(xs)
+        for k, j in enumerate(joints):
+            band = PEAK_EXTENSOR_PER_LEG.get(j)
+            if band is not None:  # both legs in the model: the per-leg band doubled
+                y0, y1 = 2 * band.low, 2 * band.high
+                note = f"{band.text()}, drawn for both legs: {band.text(2).replace(' per leg', '')}"
+                fig.add_trace(_band_trace(k, [lo, hi, hi, lo, lo], [y0, y0, y1, y1, y0], band, note, k == 1))
     _layout(fig, title, axis_title(x_field), unit, height=620)
     fig.update_xaxes(
         title_text=None, row=1

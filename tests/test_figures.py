@@ -94,3 +94,25 @@ def test_the_pages_get_the_basic_plotly_bundle_only_at_the_packages_version(monk
         assert assets._plotly_bytes() == full  # another version: the package's full bundle
     finally:
         assets._plotly_bytes.cache_clear()
+
+
+def test_study_plots_start_at_zero_name_fields_in_words_and_draw_the_bands():
+    from app.study_figures import study_figures
+
+    joints = ["ankle", "knee", "hip", "lumbar", "thoracic", "neck"]
+    points = [
+        {"values": {"seat_height_pct": h}, "peak_grf_bw": 1.35 + 0.01 * i, "seat_off_pct": 30 + i,
+         "peak_trunk_flexion_deg": 40.0, "peak_torque_Nm": {j: 100.0 for j in joints},
+         "peak_torque_Nm_per_kg": {j: 1.5 for j in joints}}
+        for i, h in enumerate((80, 100, 120))
+    ]
+    figs = study_figures({"fields": ["seat_height_pct"], "points": points})
+    grf = figs["peak_grf"]["layout"]
+    assert grf["yaxis"]["rangemode"] == "tozero"  # 1.35-1.37 BW is not drawn as a dramatic change
+    assert grf["xaxis"]["title"]["text"] == "Seat height (% of knee height)"
+    seat = [t for t in figs["seat_off_pct"]["data"] if t.get("legendgroup") == "literature"]
+    assert len(seat) == 1 and min(seat[0]["y"]) == SEAT_OFF_PCT.low and "Scarborough" in seat[0]["text"]
+    bands = [t for t in figs["peak_torque_Nm_per_kg"]["data"] if t.get("legendgroup") == "literature"]
+    assert sorted(t["yaxis"] for t in bands) == ["y2", "y3"]  # knee and hip
+    assert all(v["rangemode"] == "tozero" for k, v in figs["peak_torque_Nm_per_kg"]["layout"].items()
+               if k.startswith("yaxis"))

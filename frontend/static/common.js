@@ -71,6 +71,13 @@ export function rangeText(f) {
 }
 
 // Validate one input's raw text as the API would; returns {value, error}. Empty means "not sent" (the default).
+// "1,5" -> "1.5" when the comma is a decimal separator (a number typed as text: never read as 15); anything else
+// is left for the validation to judge.
+export function normalizeNumber(text) {
+  const t = String(text).trim();
+  return /^[+-]?\d+,\d+$/.test(t) ? t.replace(",", ".") : t;
+}
+
 export function validateField(f, raw, badInput = false) {
   if (f.type === "text") {
     if (raw === "") return { value: undefined, error: null };

@@ -3,137 +3,32 @@
 
 import {
   addToCompare, API, apiJson, apiKey, clearCompare, color, compareUrl, COMPARE_MAX, displayLabel, el, escapeHtml, fmt,
-  fmtG, getCompareSet, JOINT_NAMES, loadFields, PHASE_NAMES, problemText, rangeText, removeFromCompare, validateField,
+  fmtG, getCompareSet, JOINT_NAMES, loadFields, PHASE_NAMES, problemText, removeFromCompare,
 } from "./common.js";
+import { FieldGroups, loadNames } from "./fields.js";
 import { renderPlainSummary } from "./summary.js";
 import { StickFigure, TimeControl } from "./stick.js";
 import { addTimeMarkers, frameThrottle, moveTimeMarkers, PLOT_CONFIG, renderSummaryTable } from "./views.js";
 
-const GROUPS = [
-  { id: "name", title: "Name", fields: ["label"], note: "Shown in the comparison legends and tables." },
-  { id: "movement", title: "Movement", fields: ["duration_s"] },
-  { id: "seat", title: "Seat", fields: ["seat_height_pct"] },
-  { id: "knee", title: "Knee", fields: ["knee_effort_weight", "knee_strength_pct"],
-    note: "A weak knee: raise the effort weight (knee torque costs more) or lower the strength (a cap on it)." },
-  { id: "trunk", title: "Trunk", fields: ["trunk_flexion_deg"] },
-  { id: "patient", title: "Patient", fields: ["body_mass_kg", "body_height_m"] },
-  { id: "advanced", title: "Advanced", fields: ["num_nodes"], collapsed: true,
-    note: "More nodes: a finer time grid and a slower solve." },
-];
-const TITLES = {
-  label: "Label", duration_s: "Rise duration", seat_height_pct: "Seat height", knee_effort_weight: "Knee effort weight (α₂)",
-  knee_strength_pct: "Knee strength", trunk_flexion_deg: "Initial trunk flexion", body_mass_kg: "Body mass",
-  body_height_m: "Body height", num_nodes: "Time nodes",
-};
-
 const $ = (id) => document.getElementById(id);
-let FIELDS = {};
 let current = null; // {id, events: EventSource, pollTimer}
 
-// --- the form ---------------------------------------------------------------------------------------------------
-function fieldInput(f, paper) {
-  const id = `f-${f.name}`;
-  const hintId = `${id}-hint`;
-  const errId = `${id}-error`;
-  let input;
-  let hint;
-  if (f.type === "text") {
-    input = el("input", { type: "text", id, name: f.name, maxlength: f.max_length * 2, autocomplete: "off",
-      placeholder: "e.g. patient A, low seat" });
-    hint = `Text, at most ${f.max_length} characters; optional. ${f.description}`;
-  } else {
-    const dflt = f.default ?? paper[f.name];
-    input = el("input", { type: "number", id, name: f.name, inputmode: f.integer ? "numeric" : "decimal",
-      step: f.integer ? 1 : "any", min: f.minimum, max: f.maximum, value: f.default ?? "",
-      placeholder: f.default === null ? `paper subject: ${fmtG(dflt)}` : null });
-    const dText = f.default === null ? `empty = the paper's subject (${fmtG(dflt)}${f.unit ? ` ${f.unit}` : ""})`
-      : `default ${fmtG(f.default)}${f.unit ? ` ${f.unit}` : ""}`;
-    // the body fields' descriptions speak of null: the Patient group's note says it for a clinician
-    hint = `${rangeText(f)}; ${dText}.` + (f.default === null ? "" : ` ${f.description}`);
-  }
-  input.dataset.field = f.name;
-  input.setAttribute("aria-describedby", `${hintId} ${errId}`);
-  input.addEventListener("input", () => checkField(input));
-  input.addEventListener("blur", () => checkField(input));
-  const unit = f.type === "text" ? null : el("span", { class: "unit" }, f.unit || "no unit");
-  return el("div", { class: "field" },
-    el("label", { for: id }, TITLES[f.name] ?? f.name, " ", el("code", { class: "fname" }, f.name)),
-    el("div", { class: "input-row" }, input, unit),
-    el("p", { class: "hint", id: hintId }, hint),
-    el("p", { class: "field-error", id: errId, "aria-live": "polite" }));
-}
-
-function buildForm(table) {
-  FIELDS = Object.fromEntries(table.fields.map((f) => [f.name, f]));
-  const placed = new Set(GROUPS.flatMap((g) => g.fields));
-  const groups = GROUPS.map((g) => ({ ...g, fields: [...g.fields] }));
-  for (const f of table.fields) if (!placed.has(f.name)) groups.at(-1).fields.push(f.name); // new server fields
-  const paper = table.paper_subject;
-  const nodes = groups.map((g) => {
-    const note = g.id === "patient"
-      ? `Leave both empty for the paper's subject (${fmtG(paper.body_mass_kg)} kg, ${fmtG(paper.body_height_m)} m, its `
-        + "Table 1 segments); set either to scale the de Leva (1996) body, the other taking the subject's value."
-      : g.note;
-    const inner = [el("legend", { class: g.collapsed ? "visually-hidden" : null }, g.title), note ? el("p", { class: "note" }, note) : null,
-      ...g.fields.filter((n) => FIELDS[n]).map((n) => fieldInput(FIELDS[n], paper))];
-    if (g.collapsed) {
-      return el("details", { class: `group group-${g.id}`, id: `group-${g.id}` },
-        el("summary", {}, g.title), el("fieldset", {}, ...inner));
-    }
-    return el("fieldset", { class: `group group-${g.id}`, id: `group-${g.id}` }, ...inner);
-  });
-  $("field-groups").replaceChildren(...nodes);
-}
-
-function setFieldError(input, message) {
-  const err = $(`${input.id}-error`);
-  err.textContent = message ?? "";
-  input.setAttribute("aria-invalid", message ? "true" : "false");
-  input.closest(".field").classList.toggle("invalid", Boolean(message));
-  if (message) input.closest("details")?.setAttribute("open", "");
-}
-
-function checkField(input) {
-  const f = FIELDS[input.dataset.field];
-  const { value, error } = validateField(f, input.value, Boolean(input.validity?.badInput));
-  setFieldError(input, error);
-  return { value, error };
-}
+// --- the form: the field groups (fields.js, shared with the study page) --------------------------------------
+let GROUPS_UI = null;
 
 function collect() {
-  const body = {};
-  const errors = [];
-  for (const input of document.querySelectorAll("#field-groups [data-field]")) {
-    const { value, error } = checkField(input);
-    if (error) errors.push({ input, error });
-    else if (value !== undefined) body[input.dataset.field] = value;
-  }
-  return { body, errors };
+  return GROUPS_UI.collect();
 }
 
 function fill(scenario) {
-  for (const input of document.querySelectorAll("#field-groups [data-field]")) {
-    const f = FIELDS[input.dataset.field];
-    const v = Object.hasOwn(scenario, f.name) ? scenario[f.name] : f.default;
-    input.value = v === null || v === undefined ? "" : String(v);
-    setFieldError(input, null);
-  }
+  GROUPS_UI.fill(scenario);
   $("form-errors").replaceChildren();
 }
 
 function showServerErrors(body, status) {
+  const { items, first } = GROUPS_UI.showServerErrors(body);
   const box = $("form-errors");
-  const list = el("ul");
-  let first = null;
-  for (const e of body?.errors ?? []) {
-    const input = document.querySelector(`#field-groups [data-field="${CSS.escape(String(e.field))}"]`);
-    if (input) {
-      setFieldError(input, e.message);
-      first ??= input;
-    }
-    list.append(el("li", {}, e.message));
-  }
-  box.replaceChildren(el("p", {}, `The service refused the scenario: ${problemText(body, status)}`), list);
+  box.replaceChildren(el("p", {}, `The service refused the scenario: ${problemText(body, status)}`), el("ul", {}, ...items));
   (first ?? box).focus?.();
 }
 
@@ -146,7 +41,7 @@ async function buildPresets() {
     return;
   }
   box.replaceChildren(...body.presets.map((p) => {
-    const unit = (FIELDS[p.varies]?.unit ?? "").split(" ")[0]; // "80 %", the full unit is in the form
+    const unit = (GROUPS_UI.fields[p.varies]?.unit ?? "").split(" ")[0]; // "80 %", the full unit is in the form
     return el("div", { class: "preset", role: "group", "aria-label": p.title },
       el("h3", {}, p.title),
       el("div", { class: "preset-buttons" },
@@ -485,7 +380,8 @@ async function main() {
     $("field-groups").replaceChildren(el("p", { class: "error" }, String(err.message)));
     return;
   }
-  buildForm(table);
+  await loadNames();
+  GROUPS_UI = new FieldGroups($("field-groups"), table, { prefix: "f" });
   $("scenario-form").addEventListener("submit", submit);
   $("reset").addEventListener("click", () => fill({}));
   document.body.dataset.ready = "form";

@@ -2,6 +2,7 @@
 // User text (labels, server messages) is always inserted with textContent, never as HTML.
 
 import { API, apiJson, compareUrl, el, fmtG, loadFields, problemText, rangeText } from "./common.js";
+import { FieldGroups, friendly, loadNames } from "./fields.js";
 
 const $ = (id) => document.getElementById(id);
 const FIGURES = [
@@ -14,6 +15,7 @@ const FIGURES = [
 const PLOT_CONFIG = { responsive: true, displaylogo: false };
 let fields = [];
 let timer = null;
+let base = null; // the base scenario's field groups (fields.js, as on the form)
 
 function showErrors(messages) {
   $("errors").replaceChildren(...messages.map((m) => el("p", { class: "error", text: m })));
@@ -111,12 +113,18 @@ async function submit(event) {
   showErrors([]);
   const f = currentField();
   const num = Number($("sweep-num").value);
+  const scenario = base.collect();
+  if (scenario.errors.length) {
+    $("base").open = true;
+    showErrors(scenario.errors.map((e) => e.error));
+    scenario.errors[0].input.focus();
+    return;
+  }
+  delete scenario.body[f.name]; // the sweep gives this field its values
   const body = {
-    base: {},
+    base: scenario.body,
     sweep: [{ field: f.name, start: Number($("sweep-start").value), stop: Number($("sweep-stop").value), num }],
   };
-  const nodes = $("base-nodes").value.trim();
-  if (nodes !== "" && f.name !== "num_nodes") body.base.num_nodes = Number(nodes);
   const label = $("study-label").value;
   if (label) body.label = label;
   body.warm_start = $("warm-start").checked;
@@ -128,7 +136,8 @@ async function submit(event) {
   });
   if (!r.ok) {
     $("run").disabled = false;
-    const errs = r.body && Array.isArray(r.body.errors) ? r.body.errors.map((e) => e.message) : [];
+    const errs = r.body && Array.isArray(r.body.errors)
+      ? r.body.errors.map((e) => `${friendly(String(e.field).replace(/^base\./, "").split(".")[0])}: ${e.message}`) : [];
     showErrors(errs.length ? errs : [problemText(r.body, r.status)]);
     return;
   }
@@ -139,8 +148,11 @@ async function submit(event) {
 
 async function main() {
   const table = await loadFields();
+  await loadNames();
   fields = table.fields.filter((f) => f.type !== "text");
-  $("sweep-field").replaceChildren(...fields.map((f) => el("option", { value: f.name, text: f.name })));
+  $("sweep-field").replaceChildren(...fields.map((f) => el("option", { value: f.name, text: `${friendly(f.name)} (${f.name})` })));
+  base = new FieldGroups($("base-groups"), table, { prefix: "b", only: fields.map((f) => f.name) });
+  base.fill({ num_nodes: 50 });
   $("sweep-field").value = "seat_height_pct";
   fillRange();
   $("sweep-start").value = "70";

@@ -20,6 +20,7 @@ import plotly
 from fastapi import APIRouter, Request
 from fastapi.responses import Response
 
+from app import names
 from app.errors import Problem
 from solver.scenario import LABEL_MAX_CHARS, PAPER_SUBJECT_HEIGHT_M, PAPER_SUBJECT_MASS_KG, RANGES, Scenario
 
@@ -112,6 +113,13 @@ def field_table() -> dict[str, Any]:
 @router.api_route("/static/fields.json", methods=["GET", "HEAD"])
 def fields_json(request: Request) -> Response:
     body = json.dumps(field_table(), separators=(",", ":")).encode()
+    return _conditional(request, body, TYPES[".json"], OWN_CACHE)
+
+
+@router.api_route("/static/names.json", methods=["GET", "HEAD"])
+def names_json(request: Request) -> Response:
+    """The friendly names every page shows beside the API's (app/names.py, the one table)."""
+    body = json.dumps(names.table(list(RANGES)), separators=(",", ":")).encode()
     return _conditional(request, body, TYPES[".json"], OWN_CACHE)
 
 
