@@ -61,6 +61,7 @@ function figureCsv(key, results) {
 
 function renderSolveList(ids, results) {
   $("solves").hidden = false;
+  $("report-link").href = `/report?ids=${ids.map(encodeURIComponent).join(",")}`;
   $("solve-list").replaceChildren(...results.map((r, i) => el("li", {},
     el("span", { class: "swatch", style: `background:${color(i)}`, "aria-hidden": "true" }),
     el("span", { class: "solve-label", text: displayLabel(r.label, r.scenario_id) }),
@@ -68,6 +69,7 @@ function renderSolveList(ids, results) {
     el("a", { href: `${API}/solves/${r.scenario_id}/result.csv`, download: "" }, "CSV"),
     el("a", { href: `${API}/solves/${r.scenario_id}` }, "JSON"),
     el("a", { href: `/sensitivity?id=${encodeURIComponent(r.scenario_id)}` }, "Sensitivity"),
+    el("a", { href: `/report?ids=${encodeURIComponent(r.scenario_id)}` }, "Report"),
     el("button", { type: "button", class: "small", "aria-label": `Remove ${displayLabel(r.label, r.scenario_id)} from the comparison`,
       onclick: () => {
         removeFromCompare(r.scenario_id);

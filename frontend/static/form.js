@@ -288,6 +288,7 @@ function renderResult(solve) {
     el("div", { class: "actions" }, addBtn,
       el("a", { class: "button", href: solve.links.csv, download: "" }, "Download CSV"),
       el("a", { class: "button", href: solve.links.self }, "Result JSON"),
+      el("a", { class: "button", id: "result-report", href: `/report?ids=${encodeURIComponent(solve.id)}` }, "Report (print or PDF)"),
       el("a", { class: "button", id: "result-open-compare", href: compareUrl(getCompareSet().map((x) => x.id)) }, "Open comparison")),
     phases,
     el("div", { class: "result-grid" }, el("div", { class: "stick-panel" }, stick, time), plot),

@@ -37,7 +37,9 @@ def test_progress_writer_makes_non_finite_numbers_json_safe():
     conn = _FakeRedis()
     w = ProgressWriter(conn, "x", interval_s=0.0)  # type: ignore[arg-type]
     w({"iteration": 1, "objective": float("inf"), "constraint_violation": float("nan")})
-    assert json.loads(conn.sets[0][1]) == {"iteration": 1, "objective": None, "constraint_violation": None}
+    assert json.loads(conn.sets[0][1]) == {
+        "iteration": 1, "objective": None, "constraint_violation": None, "text": "Solving", "fraction": 0.0
+    }  # and the words and the fraction worker/progress.py adds
 
 
 def test_time_limit_stays_below_the_job_timeout():

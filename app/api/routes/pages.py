@@ -36,4 +36,10 @@ def compare_page(request: Request) -> Response:
     return _page("compare.html", request)
 
 
+@router.api_route("/report", methods=["GET", "HEAD"])
+def report_page(request: Request) -> Response:
+    """One solve or a comparison laid out for A4, to print or save as PDF (frontend/report.html)."""
+    return _page("report.html", request)
+
+
 router.include_router(assets.router)
