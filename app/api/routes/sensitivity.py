@@ -40,9 +40,12 @@ def _rows(table: dict[str, Any], output: str, most: int = 15) -> list[dict[str, 
     """The parameters ranked by the larger |sensitivity| of the two methods, each with its agreement mark."""
     marks = (table.get("agreement") or {}).get("marks") or {}
     rows = []
-    for p in table["parameters"]:
+    for p in table.get(
+        "parameters", []
+    ):  # a table without its parts (stored by hand, or older) draws nothing
         name = p["name"]
-        nlp, fd = table["nlp"][name].get(output), table["differences"][name].get(output)
+        nlp = table.get("nlp", {}).get(name, {}).get(output)
+        fd = table.get("differences", {}).get(name, {}).get(output)
         if nlp is None and fd is None:
             continue
         mark = marks.get(name, {}).get(output)
