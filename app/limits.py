@@ -1,6 +1,6 @@
 """Bounds on CPU-heavy request work, so that no request type can starve the others.
 
-Building comparison figures costs seconds of CPU; run in the server's thread pool without a bound, 40 concurrent
+Building comparison figures cost seconds of CPU; run in the server's thread pool without a bound, 40 concurrent
 compares took every thread and /health waited 39 s for one. `cpu_slot` is a dependency that holds one of
 STS_COMPARE_MAX_CONCURRENT slots while the route runs: a request waits for a slot in the event loop (not in a
 thread) for at most STS_COMPARE_QUEUE_WAIT_S, and at most WAITERS_PER_SLOT wait per slot; beyond
@@ -68,9 +68,18 @@ class CpuBound:
 
 
 COMPARE = CpuBound("compare")
+# The other routes that build Plotly figures per request (a finished study's curves, actuator torque-velocity
+# figures: 0.1-0.2 s of CPU each): a pool of their own, of the same size.
+FIGURES = CpuBound("figure")
 
 
 async def compare_slot() -> AsyncIterator[None]:
     """Dependency: hold a compare slot while the route runs (503 with Retry-After when none frees in time)."""
     async with COMPARE.hold():
+        yield
+
+
+async def figure_slot() -> AsyncIterator[None]:
+    """Dependency: hold a figure slot while the route runs (503 with Retry-After when none frees in time)."""
+    async with FIGURES.hold():
         yield

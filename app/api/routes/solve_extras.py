@@ -8,7 +8,7 @@ import io
 import json
 from typing import Any
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Depends
 from fastapi.responses import JSONResponse
 from starlette.responses import Response
 
@@ -24,6 +24,7 @@ from app.api.responses import (
 )
 from app.deps import ClientDep, RedisDep, SettingsDep, SolveIdPath
 from app.errors import Problem
+from app.limits import figure_slot
 from app.schemas import ScenarioCreate
 from app.security import admit
 from app.study_figures import torque_velocity_figure
@@ -94,6 +95,7 @@ def solve_actuators_csv(solve_id: SolveIdPath, conn: RedisDep) -> Response:
     "/{solve_id}/actuators/figure",
     summary="Torque-velocity points per joint (Plotly JSON)",
     responses=_FINISHED_ONLY,
+    dependencies=[Depends(figure_slot)],  # a Plotly figure per request (app/limits.py)
 )
 def solve_actuators_figure(solve_id: SolveIdPath, client: ClientDep, conn: RedisDep) -> dict[str, Any]:
     result = _result(conn, solve_id, client)

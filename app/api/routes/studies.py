@@ -7,7 +7,7 @@ import csv
 import io
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Body, Path
+from fastapi import APIRouter, Body, Depends, Path
 from fastapi.responses import JSONResponse
 from starlette.responses import Response
 
@@ -23,6 +23,7 @@ from app.api.responses import (
 )
 from app.deps import ClientDep, RedisDep, SettingsDep
 from app.errors import Problem
+from app.limits import figure_slot
 from app.study_figures import study_figures, torque_velocity_figure
 from app.study_schemas import StudyActuatorsPublic, StudyCreate, StudyPublic
 
@@ -97,6 +98,7 @@ def _public(conn: Any, study_id: str, client: str, settings: Any) -> dict[str, A
         429: RATE_LIMITED,
         503: UNAVAILABLE,
     },
+    dependencies=[Depends(figure_slot)],  # a finished study's figures are built here (app/limits.py)
 )
 def create_study(
     body: Annotated[StudyCreate, Body(openapi_examples=_EXAMPLES)],
@@ -119,6 +121,7 @@ def create_study(
     response_model=StudyPublic,
     summary="A study's status, progress and summary curves",
     responses={404: STUDY_NOT_FOUND, 503: UNAVAILABLE},
+    dependencies=[Depends(figure_slot)],
 )
 def read_study(study_id: StudyIdPath, client: ClientDep, conn: RedisDep, settings: SettingsDep) -> Response:
     public = _public(conn, study_id, client, settings)
@@ -203,6 +206,7 @@ def study_actuators_csv(study_id: StudyIdPath, client: ClientDep, conn: RedisDep
     "/{study_id}/actuators/figure",
     summary="Torque-velocity points of every finished point, per joint (Plotly JSON)",
     responses={404: STUDY_NOT_FOUND, 409: NOT_FINISHED, 503: UNAVAILABLE},
+    dependencies=[Depends(figure_slot)],
 )
 def study_actuators_figure(study_id: StudyIdPath, client: ClientDep, conn: RedisDep) -> dict[str, Any]:
     _, tables = _tables(conn, study_id, points=True, client=client)
