@@ -71,7 +71,7 @@ def evaluation_share(nodes: int) -> float:
 
     prep = prepare(nodes)
     cond = conditions_for(Scenario(num_nodes=nodes), 0.004)
-    lbg, ubg = prep.problem.constraint_bounds()
+    lbg, ubg = prep.problem.constraint_bounds(True)
     t0 = time.perf_counter()
     prep.cold(
         x0=guess(cond, STARTS["hold35"], 0.004),

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver.scenario import Scenario
+from solver.scenario import PAPER_SUBJECT_HEIGHT_M, Scenario
 
 LINKS = ("shank", "thigh", "pelvis", "lower_torso", "upper_torso", "head_neck")
 JOINTS = ("ankle", "knee", "hip", "lumbar", "thoracic", "neck")
@@ -139,3 +139,62 @@ def body_for(scenario: Scenario) -> Body:
     if scenario.body_mass_kg is None or scenario.body_height_m is None:
         return paper_body()
     return de_leva_body(scenario.body_mass_kg, scenario.body_height_m)
+
+
+# --- The foot (model 2.0): where the floor may push, scaled with height.
+# Winter (2009, Biomechanics and Motor Control of Human Movement, Fig. 4.1): foot length 0.152 H, ankle height
+# 0.039 H (de Leva's heel-to-toe-tip foot, 0.2581 m at 1.741 m, is 0.148 H: the same within 3 %).
+FOOT_LENGTH_PER_HEIGHT = 0.152
+ANKLE_HEIGHT_PER_HEIGHT = 0.039
+# The ankle centre lies a fifth of the foot's length ahead of the heel (our choice: neither table gives it; it
+# puts the heel 5.3 cm behind the ankle at 1.75 m, as the prototype's -0.05 / +0.20 m foot in model.md).
+ANKLE_FROM_HEEL_SHARE = 0.2
+# de Leva (1996): the foot's COM lies 44.15 % of its length from the heel, at about half the ankle height.
+FOOT_COM_FROM_HEEL_SHARE = 0.4415
+# Coefficients of static friction (model.md's prototype): shoe on a dry floor 0.8 (measured shoe-floor
+# coefficients on dry floors lie about 0.5-1.0), clothed buttocks on a seat 0.5.
+FLOOR_FRICTION = 0.8
+SEAT_FRICTION = 0.5
+
+
+@dataclass(frozen=True)
+class Foot:
+    """Both feet, as one base of support; x forward of the ankle, y up from the ankle (the floor is at -ankle)."""
+
+    length_m: float
+    ankle_height_m: float
+    heel_x_m: float
+    toe_x_m: float
+    com_x_m: float
+    com_y_m: float
+
+    def as_dict(self) -> dict[str, float]:
+        return {
+            "length_m": self.length_m,
+            "ankle_height_m": self.ankle_height_m,
+            "heel_x_m": self.heel_x_m,
+            "toe_x_m": self.toe_x_m,
+        }
+
+
+def foot_for_height(height_m: float) -> Foot:
+    length = FOOT_LENGTH_PER_HEIGHT * height_m
+    ankle = ANKLE_HEIGHT_PER_HEIGHT * height_m
+    heel = -ANKLE_FROM_HEEL_SHARE * length
+    return Foot(
+        length_m=length,
+        ankle_height_m=ankle,
+        heel_x_m=heel,
+        toe_x_m=heel + length,
+        com_x_m=heel + FOOT_COM_FROM_HEEL_SHARE * length,
+        com_y_m=-0.5 * ankle,
+    )
+
+
+def body_height_m(scenario: Scenario) -> float:
+    """The person's height: the scenario's, or the paper subject's for the Table 1 body."""
+    return scenario.body_height_m or PAPER_SUBJECT_HEIGHT_M
+
+
+def foot_for(scenario: Scenario) -> Foot:
+    return foot_for_height(body_height_m(scenario))

@@ -21,7 +21,7 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
-from solver.body import JOINTS, N_LINKS, Body, body_for
+from solver.body import FLOOR_FRICTION, JOINTS, N_LINKS, SEAT_FRICTION, Body, Foot, body_for, foot_for
 from solver.dynamics import LAYOUT, SEAT_ALPHA_PER_M, SEAT_BETA_NS_M, body_params, continuous_functions
 from solver.problem import ABS_TO_ANAT, ANAT_TO_ABS, U_SCALE_NM, ParameterViews, VariableViews
 from solver.scenario import Scenario
@@ -75,6 +75,11 @@ class Conditions:
     seat_beta: float = SEAT_BETA_NS_M
     rate_weight: float = WEIGHT_TORQUE_RATE_S2
     knee_weight: float | None = None  # None: the scenario's knee_effort_weight
+    foot: Foot | None = None  # None: the scenario's (foot_for)
+
+    @property
+    def base_of_support(self) -> Foot:
+        return self.foot or foot_for(self.scenario)
 
     def params(self, eps: float, seat_on: float = 1.0) -> np.ndarray:
         s = self.scenario
@@ -94,6 +99,7 @@ class Conditions:
             cost_scale=COST_SCALE,
             seat_alpha=self.seat_alpha,
             seat_beta=self.seat_beta,
+            **variant_params(s, self.body, self.base_of_support),
         )
 
     def device(self) -> np.ndarray:
@@ -105,14 +111,29 @@ class Conditions:
         return ParameterViews(self.scenario.num_nodes).pack(self.params(eps, seat_on), self.device())
 
 
+def variant_params(scenario: Scenario, body: Body, foot: Foot) -> dict[str, float]:
+    """The model variant's parameters: the seat's horizontal force law, friction and the foot."""
+    return {
+        "seat_paper": 0.0 if scenario.balanced else 1.0,
+        "mu_seat": SEAT_FRICTION,
+        "mu_floor": FLOOR_FRICTION,
+        "heel_x": foot.heel_x_m,
+        "toe_x": foot.toe_x_m,
+        "ankle_h": foot.ankle_height_m,
+        "feet_mass": body.feet_mass_kg,
+        "feet_com_x": foot.com_x_m,
+    }
+
+
 def start_pose(scenario: Scenario, body: Body) -> np.ndarray:
-    """Absolute angles: shank vertical, hip at seat_height_pct of knee height, trunk links at
-    trunk_flexion_deg."""
+    """Absolute angles: the shank at shank_angle_deg, the hip at seat_height_pct of the (standing) knee height,
+    the shank's length, so that moving the feet keeps the chair's height; trunk links at trunk_flexion_deg."""
     shank, thigh = body.length_m[0], body.length_m[1]
-    cos_thigh = (scenario.seat_height_pct / 100.0 - 1.0) * shank / thigh
+    theta_shank = scenario.shank_angle * DEG
+    cos_thigh = (scenario.seat_height_pct / 100.0 - np.cos(theta_shank)) * shank / thigh
     theta_thigh = -np.arccos(np.clip(cos_thigh, -1.0, 1.0))  # the hip is behind the knee: tilted backward
     trunk = scenario.trunk_flexion_deg * DEG
-    return np.array([0.0, theta_thigh, trunk, trunk, trunk, trunk])
+    return np.array([theta_shank, theta_thigh, trunk, trunk, trunk, trunk])
 
 
 def _hip(q: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -189,8 +210,19 @@ def conditions_for(scenario: Scenario, eps: float, body: Body | None = None, **m
 def _params_without_seat(scenario: Scenario, body: Body, eps: float, model: dict[str, float]) -> np.ndarray:
     zeros = np.zeros(N_LINKS)
     c = Conditions(
-        scenario, body, zeros, zeros, zeros, zeros, 0.0, 0.0, 0.0, np.zeros(0), np.zeros(0), **model
-    )  # type: ignore[arg-type]
+        scenario,
+        body,
+        zeros,
+        zeros,
+        zeros,
+        zeros,
+        0.0,
+        0.0,
+        0.0,
+        np.zeros(0),
+        np.zeros(0),
+        **model,  # type: ignore[arg-type]
+    )
     return c.params(eps)
 
 

@@ -8,7 +8,8 @@ global matrices IPOPT asks for (the upper triangle, for the Hessian).
 | symbol   | meaning                                                                   | unit |
 |----------|---------------------------------------------------------------------------|------|
 | z_k      | the 24 variables of interval k: [r_k, s_k, r_(k+1), s_(k+1)]              | -    |
-| l_k      | sigma J_k + (lambda_k . a_k + lambda_(k+1) . b_k) / (h U) + mu pen terms  | 1    |
+| l_k      | sigma J_k + lambda_k . a'_k + lambda_(k+1) . b'_k + mu pen terms          | 1    |
+| a'_k,b'_k| interval k's shares of its nodes' rows: [a / (h U); fa], [b / (h U); fb]   | 1    |
 | H_k      | d^2 l_k / d z_k^2, dense                                                  | -    |
 | S        | constant scatter: triu nonzeros = S vec([H_0 ... H_(N-1)])                | 1    |
 | d_k      | a profile device's torque at node k (the NLP parameter D's column k)      | N m  |
@@ -27,28 +28,37 @@ import numpy as np
 
 from solver.body import N_LINKS
 from solver.dynamics import LAYOUT, interval_function
-from solver.problem import ANAT_TO_ABS, MAX_PENETRATION_M, N_VARS_PER_NODE, U_SCALE_NM, ParameterViews
+from solver.problem import (
+    ANAT_TO_ABS,
+    MAX_PENETRATION_M,
+    N_VARS_PER_NODE,
+    ROWS_PER_NODE,
+    U_SCALE_NM,
+    ConstraintViews,
+    ParameterViews,
+)
 
 BLOCK = 2 * N_VARS_PER_NODE  # 24
 
 
 def _interval_in_z(z: ca.SX, d0: ca.SX, d1: ca.SX, p: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]:
-    """a, b, cost, pen(node k), pen(node k+1) of one interval, in the NLP's own variables z; d0, d1 are the
-    device's torques at its nodes and p the LAYOUT params."""
+    """a', b' (the interval's shares of its two nodes' rows, scaled as in the NLP), cost, pen(node k),
+    pen(node k+1) of one interval, in the NLP's own variables z; d0, d1 are the device's torques at its nodes and
+    p the LAYOUT params."""
     par = LAYOUT.view(p)
     a_mat = ca.DM(ANAT_TO_ABS)
     q0 = a_mat @ z[0:N_LINKS]
     u0 = U_SCALE_NM * z[N_LINKS : 2 * N_LINKS]
     q1 = a_mat @ z[2 * N_LINKS : 3 * N_LINKS]
     u1 = U_SCALE_NM * z[3 * N_LINKS : 4 * N_LINKS]
-    a, b, cost = interval_function()(q0, q1, u0, u1, d0, d1, p)
+    a, b, cost, fa, fb, _ = interval_function()(q0, q1, u0, u1, d0, d1, p)
     scale = 1.0 / (par["h"] * U_SCALE_NM)
 
     def pen(q: ca.SX) -> ca.SX:
         hip_y = par["length"][0] * ca.cos(q[0]) + par["length"][1] * ca.cos(q[1])
         return (par["y_seat"] - hip_y) / MAX_PENETRATION_M
 
-    return a * scale, b * scale, cost, pen(q0), pen(q1)
+    return ca.vertcat(a * scale, fa), ca.vertcat(b * scale, fb), cost, pen(q0), pen(q1)
 
 
 def _without_device(expr: ca.SX, d: ca.SX, what: str) -> ca.SX:
@@ -77,8 +87,8 @@ def _block_function() -> tuple[ca.Function, ca.Sparsity]:
     z = ca.SX.sym("z", BLOCK)
     d0, d1 = ca.SX.sym("d0", N_LINKS), ca.SX.sym("d1", N_LINKS)
     p = ca.SX.sym("p", LAYOUT.size)
-    lam_a = ca.SX.sym("lam_a", N_LINKS)
-    lam_b = ca.SX.sym("lam_b", N_LINKS)
+    lam_a = ca.SX.sym("lam_a", ROWS_PER_NODE)
+    lam_b = ca.SX.sym("lam_b", ROWS_PER_NODE)
     sigma = ca.SX.sym("sigma")
     first = ca.SX.sym("first")  # 1 on interval 0, which also carries node 0's penetration term
     mu0 = ca.SX.sym("mu0")
@@ -124,11 +134,12 @@ def hessian_of_lagrangian(num_intervals: int) -> ca.Function:
     p = ca.MX.sym("p", params.size)
     par, device = params.symbolic(p)
     lam_f = ca.MX.sym("lam_f")
-    n_dyn = N_LINKS * (n + 1)
-    lam_g = ca.MX.sym("lam_g", n_dyn + n + 1)
+    rows = ConstraintViews(n)
+    n_dyn = rows.num_node_rows
+    lam_g = ca.MX.sym("lam_g", rows.size)
     grid = ca.reshape(w, N_VARS_PER_NODE, n + 1)
     z = ca.vertcat(grid[:, :n], grid[:, 1:])
-    lam = ca.reshape(lam_g[:n_dyn], N_LINKS, n + 1)
+    lam = ca.reshape(lam_g[:n_dyn], ROWS_PER_NODE, n + 1)
     mu = ca.transpose(lam_g[n_dyn:])
     first = ca.DM.zeros(1, n)
     first[0] = 1.0
@@ -157,8 +168,8 @@ def jacobian_of_constraints(nlp: dict[str, ca.MX], num_intervals: int) -> ca.Fun
     """jac_g(x, p) -> (g, dg/dx) for nlpsol's `jac_g` option, on the NLP's own g."""
     n = num_intervals
     nx = N_VARS_PER_NODE * (n + 1)
-    n_dyn = N_LINKS * (n + 1)
-    ng = n_dyn + n + 1
+    n_dyn = ConstraintViews(n).num_node_rows
+    ng = ConstraintViews(n).size
     w, p = nlp["x"], nlp["p"]
     par, _ = ParameterViews(n).symbolic(p)  # the constraints do not depend on the device torques D
     grid = ca.reshape(w, N_VARS_PER_NODE, n + 1)
@@ -177,8 +188,8 @@ def jacobian_of_constraints(nlp: dict[str, ca.MX], num_intervals: int) -> ca.Fun
         off = N_VARS_PER_NODE * k
         base = per_block * k
         for sp, row0, shift in (
-            (sp_a, N_LINKS * k, 0),
-            (sp_b, N_LINKS * (k + 1), sp_a.nnz()),
+            (sp_a, ROWS_PER_NODE * k, 0),
+            (sp_b, ROWS_PER_NODE * (k + 1), sp_a.nnz()),
             (sp_p, n_dyn + k, sp_a.nnz() + sp_b.nnz()),
         ):
             i, j = (np.array(v) for v in sp.get_triplet())

@@ -21,6 +21,16 @@ parameter vector described by `ParamLayout`, so one built problem serves every b
 | alpha_seat  | exponent of the seat spring 0.5*10^(alpha*pen), Eq. (9)        | 1/m         |
 | beta_seat   | seat damping, Eq. (9)                                          | N s/m       |
 | L_d         | midpoint discrete Lagrangian h*L((q0+q1)/2, (q1-q0)/h)         | J s         |
+| mu_seat     | seat friction coefficient: |F_x| <= mu_seat F_y (physical)    | 1           |
+| P_k+1/2     | linear momentum of the links over interval k, sum m_i dG_i / h | N s         |
+| GRF_k       | floor force at node k: (P_k+1/2 - P_k-1/2)/h + W j - F_seat,k  | N           |
+| F_seat,k    | the seat force applied at node k: mean of the adjacent         | N           |
+|             | intervals' midpoint forces (what the DEL's f+, f- apply)       |             |
+| M_k         | x_cop F_y: -u_ankle - h_ankle GRF_x + x_feet m_feet g          | N m         |
+| W           | body weight, g (sum m_i + m_feet)                              | N           |
+
+The floor rows of node k are linear in (GRF_k, M_k), so each splits into a part of interval k (its first node, k)
+and a part of interval k-1 (its second node): like the DEL, row_k = fb_(k-1) + fa_k.
 """
 
 from __future__ import annotations
@@ -38,12 +48,17 @@ SEAT_ALPHA_PER_M = 750.0
 SEAT_BETA_NS_M = 4000.0
 # The exponent is capped (penetration reaches centimetres during iterations) and continued linearly beyond it.
 SEAT_FORCE_CAP_N = 3000.0
-# Horizontal seat force: a compliant spring-damper around where the hip sat (a cushion's shear, 1 cm per 50 N),
-# saturating like friction (our choice). A stiffer one (2e4 N/m, 4000 N s/m) made stick-slip events that the
-# grid could not resolve: J then changed 0.6 % per doubling of the nodes instead of converging.
+# Horizontal seat force, physical variant: friction. Sticking is a compliant spring-damper around where the hip
+# sat (a cushion's shear, 1 cm per 50 N), saturated smoothly at the friction cone mu_seat F_y:
+# F_x = -mu F_y tanh(F_stick / (mu F_y + F0)), so |F_x| < mu F_y and F_x vanishes with F_y (model.md's prototype).
+# A stiffer one (2e4 N/m, 4000 N s/m) made stick-slip events that the grid could not resolve (model 1.1.0).
 SEAT_X_STIFFNESS_N_M = 5.0e3
-SEAT_X_MAX_N = 200.0
 SEAT_X_DAMPING_NS_M = 500.0
+SEAT_FRICTION_SMOOTH_N = 1.0  # F0: keeps the ratio finite when the hip carries no load
+# Paper variant: Eq. (9)'s two-sided exponential -sign(dx) 0.5 10^(alpha |dx|), made odd and smooth by a
+# saturating displacement s tanh(dx / s) inside the exponent (model.md: converged on the 12 paper scenarios);
+# at most 0.5 10^(alpha s), about 500 N. Its damper is Eq. (9)'s beta, in contact only.
+SEAT_X_PAPER_SATURATION_M = 0.004
 # Far from the seat even the exponential spring's tail is switched off, so a standing body feels nothing.
 SEAT_FAR_M = 0.02
 # Smooth max(F, 0): the damper must never pull the hip down into the seat.
@@ -71,6 +86,14 @@ class ParamLayout:
         ("seat_alpha", 1),
         ("seat_beta", 1),
         ("cost_scale", 1),
+        ("seat_paper", 1),  # 1: Eq. (9)'s horizontal seat force (paper variant); 0: friction (physical)
+        ("mu_seat", 1),
+        ("mu_floor", 1),
+        ("heel_x", 1),
+        ("toe_x", 1),
+        ("ankle_h", 1),
+        ("feet_mass", 1),
+        ("feet_com_x", 1),
     )
 
     def __init__(self) -> None:
@@ -184,12 +207,46 @@ def seat_force(q: ca.SX, v: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
     far = _sigmoid((pen + SEAT_FAR_M) / 0.005)
     fy = far * _smooth_pos(spring + contact * par["seat_beta"] * pen_rate, SEAT_FORCE_SMOOTH_N)
     dx = hip[0] - par["x_anchor"]
-    fx = (
-        -contact
-        * SEAT_X_MAX_N
-        * ca.tanh((SEAT_X_STIFFNESS_N_M * dx + SEAT_X_DAMPING_NS_M * hip_vel[0]) / SEAT_X_MAX_N)
-    )
+    stick = SEAT_X_STIFFNESS_N_M * dx + SEAT_X_DAMPING_NS_M * hip_vel[0]
+    cone = par["mu_seat"] * fy
+    friction = -cone * ca.tanh(stick / (cone + SEAT_FRICTION_SMOOTH_N))
+    s = SEAT_X_PAPER_SATURATION_M
+    e_x = par["seat_alpha"] * np.log(10.0) * s * ca.tanh(dx / s)
+    paper = -contact * (ca.sinh(e_x) + par["seat_beta"] * hip_vel[0])
+    fx = par["seat_paper"] * paper + (1.0 - par["seat_paper"]) * friction
     return par["seat_on"] * ca.vertcat(fx, fy)
+
+
+def links_momentum(q0: ca.SX, q1: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
+    """P_k+1/2 = sum m_i (G_i(q1) - G_i(q0)) / h: the links' linear momentum over one interval, N s."""
+    _, g0 = joints_and_coms(q0, par)
+    _, g1 = joints_and_coms(q1, par)
+    total = ca.SX.zeros(2)
+    for i in range(N_LINKS):
+        total += par["mass"][i] * (g1[i] - g0[i])
+    return total / par["h"]
+
+
+def body_weight(par: dict[str, ca.SX]) -> ca.SX:
+    return par["gravity"] * (ca.sum1(par["mass"]) + par["feet_mass"])
+
+
+FLOOR_ROWS = ("cop_after_heel", "cop_before_toe", "friction_forward", "friction_backward")
+
+
+def floor_rows(grf: ca.SX, moment: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
+    """The floor's conditions at a node, each >= 0, in body weights (moments per foot length): the centre of
+    pressure x_cop = M / F_y between heel and toe (x_heel F_y <= M <= x_toe F_y, which also makes F_y >= 0), and
+    floor friction |F_x| <= mu_floor F_y. Linear in (GRF, M), so they split over the two intervals of a node."""
+    w = body_weight(par)
+    fx, fy = grf[0], grf[1]
+    lever = par["toe_x"] - par["heel_x"]
+    return ca.vertcat(
+        (moment - par["heel_x"] * fy) / (w * lever),
+        (par["toe_x"] * fy - moment) / (w * lever),
+        (par["mu_floor"] * fy - fx) / w,
+        (par["mu_floor"] * fy + fx) / w,
+    )
 
 
 def generalized_forces(q: ca.SX, v: ca.SX, u: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
@@ -263,17 +320,23 @@ def discrete_lagrangian(q0: ca.SX, q1: ca.SX, p: ca.SX) -> ca.SX:
     return h * lag(0.5 * (q0 + q1), (q1 - q0) / h, ca.SX.zeros(N_LINKS), p)
 
 
+def _seat_pointwise(q: ca.SX, v: ca.SX, u: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
+    return seat_force(q, v, par)
+
+
 def interval_function() -> ca.Function:
-    """One interval [k, k+1] of the forced DEL equations and of the cost.
+    """One interval [k, k+1] of the forced DEL equations, of the floor's conditions and of the cost.
 
     Outputs a = D1 L_d(q0, q1) + f-, b = D2 L_d(q0, q1) + f+, with f- = f+ = (h/2) Q at the interval midpoint,
     and the interval's share of J (trapezoidal effort plus torque-rate term). The DEL at an inner node k is
-    b_(k-1) + a_k = 0; the Legendre transforms give p_0 = -a_0 and p_N = b_(N-1).
+    b_(k-1) + a_k = 0; the Legendre transforms give p_0 = -a_0 and p_N = b_(N-1). Likewise fa (node k's share of
+    its floor rows, `floor_rows`) and fb (node k+1's): the rows of an inner node k are fb_(k-1) + fa_k >= 0. The
+    seat force applied over the interval is its midpoint value F (output "seat"), the same one that enters Q.
 
     u0, u1 are the total joint torques (person and device): the body feels them all. d0, d1 are a profile
     device's torques at the two nodes (zeros without one): the cost counts the person's torques u - d only, in
-    the effort and in the torque-rate term. a and b do not depend on d; the cost is quadratic in u - d, so its
-    Hessian in u does not depend on d either, only its gradient does.
+    the effort and in the torque-rate term. a, b, fa, fb do not depend on d; the cost is quadratic in u - d, so
+    its Hessian in u does not depend on d either, only its gradient does.
     """
     q0 = ca.SX.sym("q0", N_LINKS)
     q1 = ca.SX.sym("q1", N_LINKS)
@@ -284,19 +347,32 @@ def interval_function() -> ca.Function:
     p = ca.SX.sym("p", LAYOUT.size)
     par = LAYOUT.view(p)
     h = par["h"]
+    q_mid, v_mid = 0.5 * (q0 + q1), (q1 - q0) / h
     ld = discrete_lagrangian(q0, q1, p)
     forces = _pointwise(generalized_forces)
-    force = 0.5 * h * forces(0.5 * (q0 + q1), (q1 - q0) / h, 0.5 * (u0 + u1), p)
+    force = 0.5 * h * forces(q_mid, v_mid, 0.5 * (u0 + u1), p)
     a = ca.gradient(ld, q0) + force
     b = ca.gradient(ld, q1) + force
+    # --- the floor: node k's share (this interval's first node) and node k+1's
+    seat = _pointwise(_seat_pointwise)(q_mid, v_mid, ca.SX.zeros(N_LINKS), p)
+    rate = links_momentum(q0, q1, par) / h
+    half_weight = ca.vertcat(0.0, 0.5 * body_weight(par))
+    grf_a = rate - 0.5 * seat + half_weight
+    grf_b = -rate - 0.5 * seat + half_weight
+    half_feet = 0.5 * par["feet_com_x"] * par["feet_mass"] * par["gravity"]
+    moment_a = -u0[0] - par["ankle_h"] * grf_a[0] + half_feet  # the ankle torque of node k, once
+    moment_b = -par["ankle_h"] * grf_b[0] + half_feet
+    fa = floor_rows(grf_a, moment_a, par)
+    fb = floor_rows(grf_b, moment_b, par)
+    # --- the cost
     person0, person1 = u0 - d0, u1 - d1
     effort = 0.5 * h * (ca.dot(par["alpha"], person0**2) + ca.dot(par["alpha"], person1**2))
-    rate = par["w_rate"] * h * ca.sumsqr((person1 - person0) / h)
-    cost = (effort + rate) / par["cost_scale"]
+    rate_cost = par["w_rate"] * h * ca.sumsqr((person1 - person0) / h)
+    cost = (effort + rate_cost) / par["cost_scale"]
     return ca.Function(
         "interval",
         [q0, q1, u0, u1, d0, d1, p],
-        [a, b, cost],
+        [a, b, cost, fa, fb, seat],
         ["q0", "q1", "u0", "u1", "d0", "d1", "p"],
-        ["a", "b", "cost"],
+        ["a", "b", "cost", "fa", "fb", "seat"],
     )

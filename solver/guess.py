@@ -20,6 +20,7 @@ import numpy as np
 
 from solver.conditions import DEG, Conditions, anatomical, static_torques, torque_bound_grid
 from solver.problem import VariableViews
+from solver.version import SOLVER_SETTINGS
 
 
 @dataclass(frozen=True)
@@ -29,10 +30,19 @@ class Start:
     trunk_peak_deg: float
 
 
+# A trunk bump below this hold reaches 30 deg, from it on 45 deg (an early rise has less time to lean).
+EARLY_HOLD_PCT = 20
+
+
+def start_named(pct: int) -> Start:
+    """The start that holds the thighs seated for pct % of the movement; its name is hold<pct, 2 digits>."""
+    return Start(f"hold{pct:02d}", pct / 100.0, 30.0 if pct < EARLY_HOLD_PCT else 45.0)
+
+
+# The scan: seat-off placed from early to late (solver/version.py holds the list, which enters the cache key).
 STARTS: dict[str, Start] = {
-    "hold35": Start("hold35", 0.35, 45.0),
-    "hold25": Start("hold25", 0.25, 45.0),
-    "hold10": Start("hold10", 0.10, 30.0),
+    s.name: s
+    for s in map(start_named, SOLVER_SETTINGS["start_holds_pct"])  # type: ignore[call-overload]
 }
 
 

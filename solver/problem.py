@@ -16,6 +16,8 @@ by node.
 | D      | [d_0 ... d_N], 6 x (N+1); zero without a device                            | N m   |
 | J      | sum over intervals of the trapezoidal effort and torque-rate terms of the  | 1     |
 |        | person's torque u - d                                                      |       |
+| c_k    | node k's rows: the scaled DEL residual (6, = 0) and the floor's conditions | 1     |
+|        | (4, >= 0 at inner nodes of the physical variant; free otherwise)           |       |
 
 The NLP's parameter vector is p = [LAYOUT params; vec(D)] (`ParameterViews`): the dynamics see the total torque
 u, the cost the person's u - d.
@@ -29,12 +31,14 @@ import casadi as ca
 import numpy as np
 
 from solver.body import N_LINKS
-from solver.dynamics import LAYOUT, interval_function
+from solver.dynamics import FLOOR_ROWS, LAYOUT, interval_function
 
 U_SCALE_NM = 100.0  # torques are hundreds of N m: the NLP sees u / U_SCALE
 # The hip may not sink more than this into the seat: keeps IPOPT out of the exponential spring's far range.
 MAX_PENETRATION_M = 0.01
 N_VARS_PER_NODE = 2 * N_LINKS
+N_FLOOR_ROWS = len(FLOOR_ROWS)
+ROWS_PER_NODE = N_LINKS + N_FLOOR_ROWS  # c_k: DEL rows first, then the floor's
 
 # theta = ANAT_TO_ABS @ r: theta1 = r1 (dorsiflexion), theta2 = theta1 - knee flexion,
 # theta3 = theta2 + hip flexion, theta(i) = theta(i-1) + trunk/neck flexion for i = 4..6.
@@ -102,6 +106,43 @@ class ParameterViews:
         return p[: LAYOUT.size], ca.reshape(p[LAYOUT.size :], N_LINKS, self.num_intervals + 1)
 
 
+@dataclass(frozen=True)
+class ConstraintViews:
+    """Where each constraint lives in g (and its multipliers in lam_g): node-major rows c_0 .. c_N, each
+    [DEL (6); floor (4)], then the seat penetration of every node."""
+
+    num_intervals: int
+
+    @property
+    def num_node_rows(self) -> int:
+        return ROWS_PER_NODE * (self.num_intervals + 1)
+
+    @property
+    def size(self) -> int:
+        return self.num_node_rows + self.num_intervals + 1
+
+    def split(self, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(node rows (N+1, 10), penetration (N+1,)) of a numeric g or lam_g."""
+        g = np.asarray(g, dtype=float).ravel()
+        return g[: self.num_node_rows].reshape(self.num_intervals + 1, ROWS_PER_NODE), g[self.num_node_rows :]
+
+    def join(self, rows: np.ndarray, pen: np.ndarray) -> np.ndarray:
+        return np.concatenate([np.asarray(rows, dtype=float).ravel(), np.asarray(pen, dtype=float).ravel()])
+
+    def bounds(self, balanced: bool) -> tuple[np.ndarray, np.ndarray]:
+        """The DEL rows are equalities; the floor rows hold (>= 0) at the inner nodes when `balanced`, and are
+        free at the two ends (static poses, where one interval's share is no condition) and in the paper
+        variant; penetration / MAX_PENETRATION <= 1."""
+        n = self.num_intervals
+        lo = np.zeros((n + 1, ROWS_PER_NODE))
+        hi = np.zeros((n + 1, ROWS_PER_NODE))
+        lo[:, N_LINKS:] = -np.inf
+        hi[:, N_LINKS:] = np.inf
+        if balanced:
+            lo[1:n, N_LINKS:] = 0.0
+        return self.join(lo, np.full(n + 1, -np.inf)), self.join(hi, np.ones(n + 1))
+
+
 @dataclass
 class BuiltProblem:
     num_intervals: int
@@ -113,17 +154,15 @@ class BuiltProblem:
         return ParameterViews(self.num_intervals)
 
     @property
-    def num_dynamics(self) -> int:
-        return N_LINKS * (self.num_intervals + 1)
+    def constraints(self) -> ConstraintViews:
+        return ConstraintViews(self.num_intervals)
 
     @property
     def num_constraints(self) -> int:
-        return self.num_dynamics + self.num_intervals + 1
+        return self.constraints.size
 
-    def constraint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        lbg = np.concatenate([np.zeros(self.num_dynamics), np.full(self.num_intervals + 1, -np.inf)])
-        ubg = np.concatenate([np.zeros(self.num_dynamics), np.ones(self.num_intervals + 1)])
-        return lbg, ubg
+    def constraint_bounds(self, balanced: bool) -> tuple[np.ndarray, np.ndarray]:
+        return self.constraints.bounds(balanced)
 
 
 def build_problem(num_intervals: int) -> BuiltProblem:
@@ -140,13 +179,15 @@ def build_problem(num_intervals: int) -> BuiltProblem:
     u = grid[N_LINKS:, :] * U_SCALE_NM
     # --- dynamics and objective: one interval's equations, mapped over the horizon
     interval = interval_function().map(n, "serial")
-    a, b, cost = interval(
+    a, b, cost, fa, fb, _ = interval(
         q[:, :n], q[:, 1:], u[:, :n], u[:, 1:], device[:, :n], device[:, 1:], ca.repmat(par, 1, n)
     )
     h = par[LAYOUT.slices["h"]]
     residual_scale = 1.0 / (h * U_SCALE_NM)
-    # --- constraints: p_0 = -a_0 = 0, inner DEL b_(k-1) + a_k = 0, p_N = b_(N-1) = 0
-    g = ca.horzcat(a[:, 0], b[:, : n - 1] + a[:, 1:], b[:, n - 1]) * residual_scale
+    # --- node rows: p_0 = -a_0 = 0, inner DEL b_(k-1) + a_k = 0, p_N = b_(N-1) = 0; the floor's likewise
+    a_rows = ca.vertcat(a * residual_scale, fa)
+    b_rows = ca.vertcat(b * residual_scale, fb)
+    g = ca.horzcat(a_rows[:, 0], b_rows[:, : n - 1] + a_rows[:, 1:], b_rows[:, n - 1])
     # --- path constraint: seat penetration / MAX_PENETRATION <= 1 at every node
     length = par[LAYOUT.slices["length"]]
     hip_y = length[0] * ca.cos(q[0, :]) + length[1] * ca.cos(q[1, :])

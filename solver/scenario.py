@@ -13,6 +13,8 @@ Importing this module must stay cheap (no CasADi): the web process imports it to
 | body_mass_kg         | kg               | null (paper body)| 30 to 200     |
 | body_height_m        | m                | null (paper body)| 1.2 to 2.2    |
 | num_nodes            | 1                | 100              | 20 to 400     |
+| shank_angle_deg      | deg              | null (variant's) | -10 to 30     |
+| model_variant        | name             | "physical"       | see below     |
 | assist_knee_pct      | %                | 0                | 0 to 80       |
 | assist_hip_pct       | %                | 0                | 0 to 80       |
 | assist_profile       | % and N m        | null             | see below     |
@@ -20,6 +22,12 @@ Importing this module must stay cheap (no CasADi): the web process imports it to
 
 `body_mass_kg` and `body_height_m` both null select the paper's Table 1 body; setting either selects the
 de Leva (1996) body scaled to them, the other one taking the paper subject's value.
+
+`model_variant` names the formulation: "physical" (the default, model 2.0: the floor only pushes, the centre of
+pressure stays under the foot, floor and seat forces are bounded by friction) or "paper" (the paper's own: a pinned
+ankle with no balance constraint and Eq. (9)'s seat with its horizontal force). `shank_angle_deg` sets the feet:
+the seated start's shank inclination from the vertical, forward positive (feet set back behind the knees); null
+takes the variant's own (physical: 10 deg, paper: 0 deg, its shank vertical).
 
 `assist_profile` is the second kind of assistive device: it plays a torque profile over the movement, clipped to
 its own limit. Per joint (knee, hip; either or both):
@@ -63,10 +71,23 @@ RANGES: dict[str, tuple[float, float, str, float | int | None]] = {
     "body_mass_kg": (30.0, 200.0, "kg", None),
     "body_height_m": (1.2, 2.2, "m", None),
     "num_nodes": (20, 400, "", 100),
+    "shank_angle_deg": (-10.0, 30.0, "deg", None),
     "assist_knee_pct": (0.0, 80.0, "%", 0.0),
     "assist_hip_pct": (0.0, 80.0, "%", 0.0),
 }
 LABEL_MAX_CHARS = 80
+
+# The model variants (model.md, "Model 2.0"): the name a client sends -> what it means, for messages and docs.
+MODEL_VARIANTS: dict[str, str] = {
+    "physical": "a rise a person could perform: unilateral floor, centre of pressure under the foot, friction",
+    "paper": "the paper's formulation: pinned ankle, no balance constraint, Eq. (9) seat with its horizontal force",
+}
+DEFAULT_MODEL_VARIANT = "physical"
+# The seated start's shank inclination per variant when shank_angle_deg is null, deg forward of the vertical.
+# physical: 10 deg, the middle of the three standardized foot placements (0, 10, 20 deg of shank inclination) of
+# the STS study at PMC4122698, between the feet-under-knees and feet-back positions; feet placed back ease the
+# rise (Shepherd and Koh 1996, Scand J Rehabil Med 28:79). paper: its start pose has the shank vertical (Sec. 2).
+DEFAULT_SHANK_ANGLE_DEG: dict[str, float] = {"physical": 10.0, "paper": 0.0}
 
 # The assist profile (our choices). 200 N m (both legs summed) is half the knee's extension bound in
 # solver/conditions.py, the order of the strongest powered knee exoskeletons' peak torques; 21 points place one
@@ -161,6 +182,15 @@ def _label(v: Any) -> Any:
     problem = text_problem("label", v)
     if problem is not None:
         raise ValueError(problem)
+    return v
+
+
+def _model_variant(v: Any) -> Any:
+    if v is None:
+        return DEFAULT_MODEL_VARIANT
+    if not isinstance(v, str) or v not in MODEL_VARIANTS:
+        allowed = ", ".join(f'"{k}"' for k in MODEL_VARIANTS)
+        raise ValueError(f"model_variant = {_shown(v)} is not a model variant; allowed: {allowed}")
     return v
 
 
@@ -393,6 +423,30 @@ class Scenario(BaseModel):
         _number("num_nodes", integer=True),
         Field(100, description="Time nodes of the discretization.", **_example("num_nodes")),
     ]
+    shank_angle_deg: Annotated[
+        float | None,
+        _number("shank_angle_deg"),
+        Field(
+            None,
+            description=(
+                "Where the feet are set: the seated start's shank inclination from the vertical, deg, forward "
+                "positive (feet set back behind the knees); null = the model variant's own (physical: "
+                f"{_fmt(DEFAULT_SHANK_ANGLE_DEG['physical'])}, paper: {_fmt(DEFAULT_SHANK_ANGLE_DEG['paper'])})."
+            ),
+            **_example("shank_angle_deg"),
+        ),
+    ]
+    model_variant: Annotated[
+        str,
+        BeforeValidator(_model_variant),
+        Field(
+            DEFAULT_MODEL_VARIANT,
+            description="The formulation: "
+            + "; ".join(f'"{k}" = {v}' for k, v in MODEL_VARIANTS.items())
+            + ".",
+            json_schema_extra={"enum": list(MODEL_VARIANTS), "examples": [DEFAULT_MODEL_VARIANT]},
+        ),
+    ]
     assist_knee_pct: Annotated[
         float,
         _number("assist_knee_pct"),
@@ -464,6 +518,19 @@ class Scenario(BaseModel):
         return self.assist_knee_pct > 0 or self.assist_hip_pct > 0 or self.assist_profile is not None
 
     @property
+    def shank_angle(self) -> float:
+        """The start's shank inclination, deg: the field, or the variant's own when null. Kept unresolved in the
+        field so that `with_changes(model_variant=...)` takes the new variant's default."""
+        if self.shank_angle_deg is None:
+            return DEFAULT_SHANK_ANGLE_DEG[self.model_variant]
+        return self.shank_angle_deg
+
+    @property
+    def balanced(self) -> bool:
+        """True when the floor only pushes and the centre of pressure stays under the foot (physical variant)."""
+        return self.model_variant == "physical"
+
+    @property
     def body_model(self) -> str:
         return "paper_table1" if self.body_mass_kg is None else "de_leva_1996"
 
@@ -475,6 +542,10 @@ class Scenario(BaseModel):
         for name in RANGES:
             v = getattr(self, name)
             out[name] = v if v is None or isinstance(v, int) else _canonical_float(v)
+        out["shank_angle_deg"] = _canonical_float(
+            self.shank_angle
+        )  # null and the variant's own are one scenario
+        out["model_variant"] = self.model_variant
         if self.assist_profile is not None:
             out["assist_profile"] = self.assist_profile.canonical()
         return out

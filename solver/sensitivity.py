@@ -130,7 +130,7 @@ def _normalize(dy: dict[str, float], y: dict[str, float], rel_step: float) -> di
 
 def by_differences(sol: Solution, params: list[Parameter] | None = None) -> dict[str, dict[str, float]]:
     prepared = _prepare_grid(sol.scenario.num_nodes)
-    lbg, ubg = prepared.problem.constraint_bounds()
+    lbg, ubg = prepared.problem.constraint_bounds(sol.scenario.balanced)
     run = sol.raw.chosen
     assert run.lam_x is not None and run.lam_g is not None
     y0 = outputs(sol)
@@ -174,15 +174,15 @@ def by_nlp(sol: Solution, params: list[Parameter] | None = None) -> dict[str, di
     cond0 = sol.raw.conditions
     eps = CONTACT_WIDTHS_M[-1]
     p0 = cond0.nlp_params(eps)
-    lbg, _ = prepared.problem.constraint_bounds()
+    lbg, ubg = prepared.problem.constraint_bounds(sol.scenario.balanced)
     h_triu = np.asarray(hess_fn(w, p0, 1.0, lam_g).full())
     hess = h_triu + h_triu.T - np.diag(np.diag(h_triu))
     jac = np.asarray(jac_fn(w, p0)[1].full())
-    # active set: fixed variables and bounds with a multiplier; all dynamics rows, active inequality rows
+    # active set: fixed variables and bounds with a multiplier; the equality (DEL) rows, active inequality rows
     scale = max(np.abs(lam_x).max(), 1.0)
     fixed = (cond0.lbx == cond0.ubx) | (np.abs(lam_x) > 1e-6 * scale)
     free = ~fixed
-    rows = np.isfinite(lbg) | (np.abs(lam_g) > 1e-6 * max(np.abs(lam_g).max(), 1.0))
+    rows = (lbg == ubg) | (np.abs(lam_g) > 1e-6 * max(np.abs(lam_g).max(), 1.0))
     ja = jac[rows]
     nf, na = int(free.sum()), int(rows.sum())
     kkt = np.zeros((nf + na, nf + na))

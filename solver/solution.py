@@ -9,9 +9,13 @@ ankle.
 
 | symbol | meaning                                                        | unit  |
 |--------|----------------------------------------------------------------|-------|
+| F_k+1/2| the seat force the dynamics applied over interval k (midpoint)| N     |
+| F_seat | at node k: mean of F_k-1/2 and F_k+1/2 (what f+ and f- apply); | N     |
+|        | at the two ends (at rest) the seat force of the node itself    |       |
 | a_G    | COM accelerations by central second differences at nodes      | m/s^2 |
-| GRF    | sum m_i (a_Gi + g) + m_feet g - F_seat                        | N     |
-| CoP    | plantarflexor torque / vertical GRF, forward of the ankle     | m     |
+| GRF    | sum m_i (a_Gi + g) + m_feet g - F_seat, at nodes               | N     |
+| CoP    | M / vertical GRF, forward of the ankle, where M = plantarflexor | m     |
+|        | torque - h_ankle GRF_x + x_feet m_feet g (the foot's balance)  |       |
 | BW     | body weight, total mass times g                               | N     |
 | d      | a profile device's torque at the nodes (extensor positive in   | N m   |
 |        | results; the NLP parameter D in the sign of u)                 |       |
@@ -31,12 +35,13 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from solver.body import GRAVITY_M_S2, JOINTS, LINKS
+from solver.body import FLOOR_FRICTION, GRAVITY_M_S2, JOINTS, LINKS, SEAT_FRICTION, body_for
 from solver.conditions import EXTENSOR_SIGN, absolute, assist_shares, profile_at_nodes
-from solver.dynamics import continuous_functions
+from solver.dynamics import LAYOUT, continuous_functions
 from solver.limits import person_torque_limits
+from solver.problem import VariableViews
 from solver.scenario import Scenario
-from solver.solve import RawSolution, ipopt_version
+from solver.solve import RawSolution, ipopt_settings, ipopt_version
 from solver.version import MODEL_VERSION, SOLVER_SETTINGS
 
 RAD2DEG = 180.0 / np.pi
@@ -50,8 +55,11 @@ ANGLE_NAMES = {
 }
 SEAT_OFF_SHARE_OF_BW = 0.01  # seat-off: the seat force falls below 1 % of body weight (model.md)
 END_OF_EXTENSION_SHARE = 0.05  # hip extension ends when its speed falls below 5 % of its peak (our choice)
-# Both feet's COM relative to the ankle (de Leva body only), scaled with height: ahead of and below the ankle.
-FEET_COM_M = np.array([0.04, -0.05])
+# The centre of pressure is reported where the feet carry at least this vertical force (below it M / F_y is
+# noise over nothing; the physical variant's constraint makes M vanish with F_y there).
+LOADED_FOOT_N = 1.0
+# Inside the foot within this distance: the constraint holds to IPOPT's tolerance, not to the last digit.
+COP_TOLERANCE_M = 1e-3
 
 
 def package_version() -> str:
@@ -64,6 +72,29 @@ def package_version() -> str:
 @cache
 def _functions() -> dict[str, ca.Function]:
     return continuous_functions()
+
+
+def _seat_off_finder(scenario: Scenario, p: np.ndarray):  # type: ignore[no-untyped-def]
+    """w -> seat-off in % of the movement on this scenario's grid (the first node after the start whose applied
+    seat force is below SEAT_OFF_SHARE_OF_BW), from the midpoint seat forces as in Solution."""
+    f = _functions()
+    n = scenario.num_nodes
+    h = scenario.duration_s / n
+    p = np.asarray(p, dtype=float).copy()
+    p[LAYOUT.slices["h"]] = h
+    views = VariableViews(n)
+    weight = body_for(scenario).weight_N
+
+    def find(w: np.ndarray) -> float | None:
+        r, _ = views.split(w)
+        q = absolute(r)
+        mids = [f["seat_force"](0.5 * (q[k] + q[k + 1]), (q[k + 1] - q[k]) / h, p) for k in range(n)]
+        fy = np.array([float(m[1]) for m in mids])
+        node = 0.5 * (fy[1:] + fy[:-1])
+        below = np.nonzero(node < SEAT_OFF_SHARE_OF_BW * weight)[0]
+        return float(100.0 * (below[0] + 1) / n) if below.size else None
+
+    return find
 
 
 @dataclass
@@ -101,14 +132,20 @@ class Solution:
         self.joints = np.array([np.asarray(j) for j, _ in pts])  # (N+1, 2, 7)
         coms = np.array([np.asarray(cm) for _, cm in pts])  # (N+1, 2, 6)
         m = self.body.mass_kg
-        feet = FEET_COM_M * ((self.scenario.body_height_m or 1.741) / 1.741)
+        self.foot = self.raw.conditions.base_of_support
+        feet = np.array([self.foot.com_x_m, self.foot.com_y_m])
         m_total = self.body.total_mass_kg
         self.com = (np.einsum("kdi,i->kd", coms, m) + self.body.feet_mass_kg * feet) / m_total
         acc = np.zeros_like(coms)
         acc[1:-1] = (coms[2:] - 2 * coms[1:-1] + coms[:-2]) / h**2  # ends are static equilibria
-        self.seat = np.array(
-            [np.asarray(f["seat_force"](qk, vk, self.p)).ravel() for qk, vk in zip(q, v, strict=True)]
+        # The seat force the dynamics applied: at each interval's midpoint, and at the nodes their mean.
+        q_mid, v_mid = 0.5 * (q[1:] + q[:-1]), (q[1:] - q[:-1]) / h
+        self.t_mid = 0.5 * (self.t[1:] + self.t[:-1])
+        self.seat_mid = np.array(
+            [np.asarray(f["seat_force"](qk, vk, self.p)).ravel() for qk, vk in zip(q_mid, v_mid, strict=True)]
         )
+        at_rest = [np.asarray(f["seat_force"](q[k], np.zeros(q.shape[1]), self.p)).ravel() for k in (0, -1)]
+        self.seat = np.vstack([at_rest[0], 0.5 * (self.seat_mid[1:] + self.seat_mid[:-1]), at_rest[1]])
         weight = np.array([0.0, GRAVITY_M_S2])
         self.grf = (
             np.einsum("kdi,i->kd", acc + weight[None, :, None], m)
@@ -116,9 +153,14 @@ class Solution:
             - self.seat
         )
         self.bw = self.body.weight_N
-        tau_pf = -self.u[:, 0]
+        # The foot's balance about the ankle: the floor's moment M = x_cop F_y.
+        self.floor_moment = (
+            -self.u[:, 0]
+            - self.foot.ankle_height_m * self.grf[:, 0]
+            + self.foot.com_x_m * self.body.feet_mass_kg * GRAVITY_M_S2
+        )
         with np.errstate(divide="ignore", invalid="ignore"):
-            self.cop = np.where(self.grf[:, 1] > 1.0, tau_pf / self.grf[:, 1], np.nan)
+            self.cop = np.where(self.grf[:, 1] > LOADED_FOOT_N, self.floor_moment / self.grf[:, 1], np.nan)
         self.torque = self.u * EXTENSOR_SIGN
         self.device_torque = self.device_u * EXTENSOR_SIGN  # extensor positive, as applied (clipped)
 
@@ -281,6 +323,51 @@ class Solution:
             }
         return out
 
+    def chosen_iterations(self) -> int:
+        """IPOPT iterations of the chosen answer's lineage: its start on the coarse grid and its refinements."""
+        start = self.raw.chosen.start
+        return sum(run.iterations for run in self.raw.starts if run.start == start)
+
+    def basins(self) -> list[dict[str, Any]]:
+        """Every optimum the strategy reached, per grid: start, objective, seat-off and whether it was chosen."""
+        seat_off: dict[int, Any] = {}
+        out = []
+        for run in self.raw.starts:
+            n = run.num_nodes or self.scenario.num_nodes
+            if n not in seat_off:
+                seat_off[n] = _seat_off_finder(self.scenario.with_changes(num_nodes=n), self.p)
+            out.append(
+                {
+                    "start": run.start,
+                    "num_nodes": n,
+                    "objective": run.objective,
+                    "converged": run.success,
+                    "iterations": run.iterations,
+                    "seat_off_pct": seat_off[n](run.w) if run.success else None,
+                    "chosen": run is self.raw.chosen,
+                }
+            )
+        return out
+
+    def balance(self) -> dict[str, Any]:
+        """Whether the floor only pushed and the centre of pressure stayed under the foot, and by how much."""
+        loaded = ~np.isnan(self.cop)
+        cop = self.cop[loaded]
+        behind = float(np.max(self.foot.heel_x_m - cop, initial=0.0))
+        ahead = float(np.max(cop - self.foot.toe_x_m, initial=0.0))
+        slip = np.abs(self.grf[:, 0]) - FLOOR_FRICTION * np.maximum(self.grf[:, 1], 0.0)
+        return {
+            "cop_constrained": self.scenario.balanced,
+            "cop_within_foot": bool(max(behind, ahead) <= COP_TOLERANCE_M),
+            "cop_beyond_heel_max_m": behind,
+            "cop_beyond_toe_max_m": ahead,
+            "min_vertical_grf_N": float(self.grf[:, 1].min()),
+            "min_vertical_grf_bw": float(self.grf[:, 1].min() / self.bw),
+            "floor_friction_margin_min_N": float(-slip.max()),
+            "seat_friction_coefficient": SEAT_FRICTION,
+            "floor_friction_coefficient": FLOOR_FRICTION,
+        }
+
     def trunk_flexion_deg(self) -> np.ndarray:
         """Absolute trunk flexion: the hip-to-neck line (P_3 to P_6) from the vertical, forward positive."""
         d = self.joints[:, :, 5] - self.joints[:, :, 2]
@@ -301,6 +388,13 @@ class Solution:
                 "torque_Nm": "extensor positive (ankle: plantarflexor positive)",
                 "link_angle_deg": "absolute from the vertical, top tilted forward positive",
                 "axes": "x forward, y up, origin at the ankle",
+                "forces": (
+                    "seat_force_N and grf_N at the time nodes are the forces the dynamics applied: the seat force "
+                    "at a node is the mean of the two adjacent intervals' midpoint forces (seat_force_interval_N, "
+                    "at the intervals' midpoint times), at the two ends the seat force at rest; grf_N is the links' "
+                    "momentum change by central differences plus the weight, less that seat force"
+                ),
+                "cop_x_m": "centre of pressure forward of the ankle, where the feet carry load (else null)",
             },
             "body": self.body.as_dict(),
             "time_s": self.t.tolist(),
@@ -328,7 +422,14 @@ class Solution:
             },
             "grf_N": {"x": self.grf[:, 0].tolist(), "y": self.grf[:, 1].tolist()},
             "grf_bw": {"x": (self.grf[:, 0] / self.bw).tolist(), "y": (self.grf[:, 1] / self.bw).tolist()},
+            "seat_force_interval_N": {
+                "time_s": self.t_mid.tolist(),
+                "x": self.seat_mid[:, 0].tolist(),
+                "y": self.seat_mid[:, 1].tolist(),
+            },
             "cop_x_m": [None if np.isnan(c) else float(c) for c in self.cop],
+            "foot": self.foot.as_dict(),
+            "balance": self.balance(),
             "body_weight_N": self.bw,
             "assistance": self.assistance(),
             "phases": self.phases(),
@@ -337,7 +438,9 @@ class Solution:
             "solver": {
                 "status": chosen.stages[-1].status,
                 "success": chosen.success,
-                "iterations": sum(st.iterations for st in chosen.stages),
+                # the whole solve: every stage of every start on every grid
+                "iterations": sum(st.iterations for st in all_stages),
+                "iterations_chosen": self.chosen_iterations(),
                 "iterations_all_starts": sum(st.iterations for st in all_stages),
                 "objective": chosen.objective,
                 "max_dynamics_residual_Nm": res,
@@ -346,10 +449,16 @@ class Solution:
                 "strategy": {
                     "starts": [run.name for run in self.raw.starts],
                     "chosen_start": chosen.name,
+                    "chosen": {
+                        "start": chosen.start,
+                        "num_nodes": chosen.num_nodes,
+                        "iterations": self.chosen_iterations(),
+                    },
                     "contact_widths_m": [st.contact_width_m for st in chosen.stages],
                     "objectives": {run.name: run.objective for run in self.raw.starts},
                     "converged": {run.name: run.success for run in self.raw.starts},
                     "objective_spread": self.raw.objective_spread,
+                    "basins": self.basins(),
                 },
                 "stages": [st.__dict__ for st in all_stages],
                 "package_version": package_version(),
@@ -357,6 +466,7 @@ class Solution:
                 "ipopt_version": ipopt_version(),
                 "model_version": MODEL_VERSION,
                 "settings": SOLVER_SETTINGS,
+                "ipopt_options": ipopt_settings(self.scenario.num_nodes),
             },
         }
 
@@ -370,7 +480,7 @@ class Solution:
         n = self.scenario.num_nodes
         fn = interval_function().map(n)
         d = self.device_u
-        a, b, _ = fn(
+        a, b, *_ = fn(
             self.q[:-1].T,
             self.q[1:].T,
             self.u[:-1].T,

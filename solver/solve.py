@@ -1,8 +1,10 @@
-"""Solving: prepared IPOPT instances per node count, contact continuation, and the multi-start.
+"""Solving: prepared IPOPT instances per node count, contact continuation, and the seat-off scan.
 
-Strategy (reported in every result): for each named start (solver.guess.STARTS), solve with the contact
-smoothing width 4 mm from the guess, then at 0.5 mm warm-started from it (primal and dual). Keep the lowest
-final objective among the starts that converged; ties go to the first start, so the answer is reproducible.
+Strategy (reported in every result): on the coarse grid, each start of the scan (solver.guess.STARTS: seat-off
+placed from early to late) is solved with the contact smoothing width 4 mm from its guess, then at 0.5 mm
+warm-started from it (primal and dual). A start that does not converge within its first budget while another
+has converged is dropped there. The distinct basins it finds within the basin tolerance of the best are refined
+on the compare grid and the lowest is kept; ties go to the first start, so the answer is reproducible.
 """
 
 from __future__ import annotations
@@ -18,30 +20,41 @@ import casadi as ca
 import numpy as np
 
 from solver.body import N_LINKS
-from solver.codegen import ensure_compiled, nlp_options
+from solver.codegen import compiler_available, ensure_compiled, library_path, nlp_options
 from solver.conditions import COST_SCALE, Conditions, conditions_for
 from solver.exceptions import SolveFailed
 from solver.guess import STARTS, guess
-from solver.problem import N_VARS_PER_NODE, BuiltProblem, VariableViews, build_problem
+from solver.problem import (
+    N_VARS_PER_NODE,
+    ROWS_PER_NODE,
+    BuiltProblem,
+    ConstraintViews,
+    VariableViews,
+    build_problem,
+)
 from solver.version import SOLVER_SETTINGS
 
 CONTACT_WIDTHS_M: list[float] = list(SOLVER_SETTINGS["contact_widths_m"])  # type: ignore[call-overload]
-TOLERANCE = 1e-6
-# The multi-start runs on this grid; finer grids start from its optimum, interpolated.
-COARSE_NODES = 50
-# Coarse basins within this share of the best objective are refined and compared on the finer grid.
-LINEAGE_TOLERANCE = 0.05
+TOLERANCE = float(SOLVER_SETTINGS["tol"])  # type: ignore[arg-type]
+# The scan runs on this grid; finer grids start from its optimum, interpolated.
+COARSE_NODES = int(SOLVER_SETTINGS["coarse_nodes"])  # type: ignore[call-overload]
+# Distinct coarse basins within this share of the best objective are refined and compared on the finer grid.
+LINEAGE_TOLERANCE = float(SOLVER_SETTINGS["basin_tolerance"])  # type: ignore[arg-type]
+# Two starts whose optima differ by less than this share of the objective found the same basin.
+SAME_BASIN = 1e-6
 # A refinement that needs more IPOPT iterations than this has left its basin: it is stopped and dropped.
 REFINE_MAX_ITER = 100
 # A cold start from a guess sometimes wanders for hundreds of iterations where a neighbouring path takes fifty
-# (IPOPT's path is chaotic in this nonconvex problem): cap it, then retry with a smaller initial barrier
-# parameter, then with a wider cap; a start that fails all three is dropped (the others carry the solve).
-# (solver, iteration budget) per rung; budgets in iterations keep it deterministic.
-COLD_LADDER: tuple[tuple[str, int | None], ...] = (("cold", 80), ("retry", 200), ("cold", 400))
+# (IPOPT's path is chaotic in this nonconvex problem): cap it, then retry with IPOPT's default initial barrier
+# parameter, then with a wider cap. A start that fails its first rung while another start has converged is
+# dropped at once (the others carry the solve); the later rungs run only while nothing has converged.
+# (solver, iteration budget) per rung; budgets in iterations keep it deterministic. The first rung starts with
+# mu_init 1e-2: on model 2.0's default it took 37-49 iterations where mu_init 0.1 took 93-314 (25-100 nodes).
+COLD_LADDER: tuple[tuple[str, int | None], ...] = (("retry", 150), ("cold", 200), ("retry", 400))
 # A warm start from a neighbour's optimum that needs more than this has not carried over: the full strategy runs.
 SEED_MAX_ITER = 60
 # The grid on which the refined coarse basins are compared.
-COMPARE_NODES = 100
+COMPARE_NODES = int(SOLVER_SETTINGS["compare_nodes"])  # type: ignore[call-overload]
 MAX_ITER = 800
 DEFAULT_TIME_LIMIT_S = float(os.environ.get("STS_SOLVER_TIME_LIMIT_S", "300"))
 
@@ -131,6 +144,7 @@ class Prepared:
     listener: _Listener
     compiled: bool
     prepare_s: float
+    options: dict[str, dict[str, Any]] = field(default_factory=dict)  # per instance, as passed to nlpsol
 
 
 _PREPARED: dict[int, Prepared] = {}
@@ -145,13 +159,15 @@ def prepare(num_nodes: int) -> Prepared:
     return _prepare_grid(num_nodes)
 
 
-def _prepare_grid(num_nodes: int) -> Prepared:
+def _prepare_grid(num_nodes: int, progress: ProgressFn | None = None) -> Prepared:
     """Build (or load the compiled) NLP for this node count; cached for the life of the process."""
     key = num_nodes
     if key in _PREPARED:
         return _PREPARED[key]
     t0 = time.perf_counter()
     built = build_problem(num_nodes)
+    if progress is not None and not library_path(num_nodes).exists() and compiler_available():
+        progress({"activity": "compiling", "num_nodes": num_nodes, "iteration": 0})
     library = ensure_compiled(num_nodes)
     source: Any = str(library) if library is not None else built.nlp
     extra = {} if library is not None else nlp_options(built)
@@ -161,10 +177,18 @@ def _prepare_grid(num_nodes: int) -> Prepared:
     opts = dict(
         _BASE_OPTIONS, **{"ipopt.max_wall_time": IPOPT_WALL_CAP_S, "iteration_callback": listener}, **extra
     )
-    cold = ca.nlpsol(f"sts_cold_{num_nodes}", "ipopt", source, opts)
-    warm = ca.nlpsol(f"sts_warm_{num_nodes}", "ipopt", source, dict(opts, **_WARM_OPTIONS))
-    retry = ca.nlpsol(f"sts_retry_{num_nodes}", "ipopt", source, dict(opts, **_RETRY_OPTIONS))
-    prepared = Prepared(built, cold, warm, retry, listener, library is not None, time.perf_counter() - t0)
+    options = {
+        "cold": opts,
+        "warm": dict(opts, **_WARM_OPTIONS),
+        "retry": dict(opts, **_RETRY_OPTIONS),
+    }
+    cold, warm, retry = (
+        ca.nlpsol(f"sts_{kind}_{num_nodes}", "ipopt", source, options[kind])
+        for kind in ("cold", "warm", "retry")
+    )
+    prepared = Prepared(
+        built, cold, warm, retry, listener, library is not None, time.perf_counter() - t0, options
+    )
     _PREPARED[key] = prepared
     return prepared
 
@@ -189,6 +213,16 @@ class StartRun:
     success: bool
     lam_x: np.ndarray | None = None
     lam_g: np.ndarray | None = None
+    num_nodes: int = 0  # the grid it ran on
+
+    @property
+    def iterations(self) -> int:
+        return sum(st.iterations for st in self.stages)
+
+    @property
+    def start(self) -> str:
+        """The start of the scan this run descends from ("hold35" for "hold35@100")."""
+        return self.name.split("@")[0]
 
 
 @dataclass
@@ -235,7 +269,14 @@ class WarmSeed:
 
     def as_run(self) -> StartRun:
         return StartRun(
-            "neighbour", [], np.asarray(self.w), 0.0, True, np.asarray(self.lam_x), np.asarray(self.lam_g)
+            "neighbour",
+            [],
+            np.asarray(self.w),
+            0.0,
+            True,
+            np.asarray(self.lam_x),
+            np.asarray(self.lam_g),
+            self.num_nodes,
         )
 
 
@@ -279,12 +320,9 @@ def solve_raw(
         # Beyond the first refinement only the best goes on (finer grids cost more; the basins are sorted by
         # then), and basins far above the best are not worth refining at all. Competing basins get an
         # iteration budget: one that needs more has left its basin.
-        best = current.chosen.objective
-        lineages = [
-            run
-            for run in current.starts
-            if run.success and run.objective <= best * (1 + LINEAGE_TOLERANCE) and level == levels[0]
-        ] or [current.chosen]
+        lineages = (basins(current.starts, current.chosen.objective) if level == levels[0] else []) or [
+            current.chosen
+        ]
         n_prev = current.problem.num_intervals
         prepared = _prepare_grid(level)
         seeds: dict[str, np.ndarray] = {}
@@ -299,7 +337,16 @@ def solve_raw(
             duals[name] = _refine_duals(run, n_prev, level)
         target = scenario_obj.with_changes(num_nodes=level)
         try:
-            current = _multistart(target, progress, deadline, None, seeds=seeds, first_width=-1, duals=duals)
+            current = _multistart(
+                target,
+                progress,
+                deadline,
+                None,
+                seeds=seeds,
+                first_width=-1,
+                duals=duals,
+                activity="refining",
+            )
         except SolveFailed as exc:  # no seed carried over: search this grid afresh
             if exc.kind == "timed_out":
                 raise
@@ -341,6 +388,27 @@ def _from_seed(
     return out
 
 
+def basins(runs: list[StartRun], best: float) -> list[StartRun]:
+    """The distinct converged optima within the basin tolerance of the best, in start order: two starts whose
+    objectives agree to SAME_BASIN found one basin, and the first of them stands for it."""
+    out: list[StartRun] = []
+    for run in runs:
+        if not run.success or run.objective > best * (1 + LINEAGE_TOLERANCE):
+            continue
+        if all(abs(run.objective - b.objective) > SAME_BASIN * abs(b.objective) for b in out):
+            out.append(run)
+    return out
+
+
+def ipopt_settings(num_nodes: int) -> dict[str, dict[str, Any]]:
+    """The IPOPT options each instance (cold, warm, retry) was created with: what was used, not a copy."""
+    prepared = _prepare_grid(num_nodes)
+    return {
+        kind: {k.removeprefix("ipopt."): v for k, v in opts.items() if k.startswith("ipopt.")}
+        for kind, opts in prepared.options.items()
+    }
+
+
 def refinement_levels(n: int) -> list[int]:
     """Grids after the coarse one: 100 nodes (where the coarse basins are compared), then n itself.
 
@@ -364,25 +432,46 @@ def _refine_duals(run: StartRun, n_c: int, n_fine: int) -> tuple[np.ndarray, np.
     assert run.lam_x is not None and run.lam_g is not None
     ratio = n_c / n_fine
     lam_x = _interp_rows(run.lam_x, n_c + 1, N_VARS_PER_NODE, n_fine) * ratio
-    n_dyn = N_LINKS * (n_c + 1)
-    lam_dyn = _interp_rows(run.lam_g[:n_dyn], n_c + 1, N_LINKS, n_fine) * ratio
-    lam_pen = _interp_rows(run.lam_g[n_dyn:], n_c + 1, 1, n_fine) * ratio
-    return lam_x, np.concatenate([lam_dyn, lam_pen])
+    rows, pen = ConstraintViews(n_c).split(run.lam_g)
+    # The DEL rows scale with h (as the cost does); the floor rows are forces per body weight at a node, whose
+    # multipliers carry the cost's h as well.
+    lam_rows = _interp_rows(rows, n_c + 1, ROWS_PER_NODE, n_fine).reshape(-1, ROWS_PER_NODE) * ratio
+    lam_pen = _interp_rows(pen, n_c + 1, 1, n_fine) * ratio
+    return lam_x, ConstraintViews(n_fine).join(lam_rows, lam_pen)
+
+
+# Progress: the share of a whole solve the scan of starts stands for; refinement takes the rest.
+SEARCH_SHARE = 0.7
+
+
+def _tail(run: StartRun) -> tuple[np.ndarray, float, bool, np.ndarray | None, np.ndarray | None]:
+    """A run's outcome (w, objective, success, multipliers), to carry over when its stages are merged."""
+    return run.w, run.objective, run.success, run.lam_x, run.lam_g
 
 
 def _monotone(progress: ProgressFn) -> ProgressFn:
-    """Iterations and elapsed time counted across the coarse and the fine solves, as a client expects."""
-    state = {"offset": 0, "last": 0, "t0": time.perf_counter()}
+    """Iterations and elapsed time counted across the coarse and the fine solves, as a client expects, and one
+    `fraction` of the whole solve that never goes back."""
+    state: dict[str, float] = {"offset": 0, "last": 0, "t0": time.perf_counter(), "fraction": 0.0}
 
     def forward(info: dict[str, Any]) -> None:
         if info["iteration"] < state["last"]:
             state["offset"] += state["last"]
         state["last"] = info["iteration"]
+        part = float(info.get("fraction", 0.0))
+        whole = (
+            SEARCH_SHARE * part
+            if info.get("activity") == "searching"
+            else SEARCH_SHARE + (1 - SEARCH_SHARE) * part
+        )
+        if info.get("activity") in ("searching", "refining"):
+            state["fraction"] = max(state["fraction"], min(whole, 1.0))
         progress(
             dict(
                 info,
-                iteration=info["iteration"] + state["offset"],
+                iteration=int(info["iteration"] + state["offset"]),
                 elapsed_s=time.perf_counter() - state["t0"],
+                fraction=state["fraction"],
             )
         )
 
@@ -398,20 +487,25 @@ def _multistart(
     first_width: int = 0,
     duals: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,
     budget: int | None = None,
+    activity: str = "searching",
 ) -> RawSolution:
-    """Each start through the contact continuation (from width index first_width on)."""
+    """Each start through the contact continuation (from width index first_width on). `activity` names what
+    this is in the progress reports: "searching" (the scan of starts) or "refining" (a finer grid)."""
     n = scenario_obj.num_nodes
-    prepared = _prepare_grid(n)
-    lbg, ubg = prepared.problem.constraint_bounds()
+    prepared = _prepare_grid(n, progress)
+    lbg, ubg = prepared.problem.constraint_bounds(scenario_obj.balanced)
     t_start = time.perf_counter()
     iterations = 0
     names = list(seeds) if seeds else (starts or list(STARTS))
     stage_total = len(names) * len(CONTACT_WIDTHS_M)
     stage_index = 0
 
+    stage_iterations = 0
+
     def on_iteration(f: float, g: np.ndarray) -> None:
-        nonlocal iterations
+        nonlocal iterations, stage_iterations
         iterations += 1
+        stage_iterations += 1
         if progress is not None:
             progress(
                 {
@@ -421,84 +515,97 @@ def _multistart(
                     "elapsed_s": time.perf_counter() - t_start,
                     "stage": stage_index + 1,
                     "stages": stage_total,
+                    "activity": activity,
+                    "num_nodes": n,
+                    "starts": len(names),
+                    # within this call: finished stages plus the running one's share of a typical 100 iterations
+                    "fraction": min(1.0, (stage_index + min(stage_iterations / 100.0, 0.9)) / stage_total),
                 }
             )
 
     prepared.listener.target = on_iteration
     prepared.listener.deadline = deadline
-    runs: list[StartRun] = []
     widths = CONTACT_WIDTHS_M[first_width:]
     conds = [conditions_for(scenario_obj, eps) for eps in widths]
-    try:
-        for name in names:
-            stages: list[StageRun] = []
-            w = seeds[name] if seeds else guess(conds[0], STARTS[name], widths[0])
-            lam_x, lam_g = duals[name] if duals else (None, None)
-            for eps, cond in zip(widths, conds, strict=True):
-                if time.perf_counter() > deadline:
-                    raise SolveFailed(
-                        "timed_out",
-                        f"the time limit was reached before start {name}",
-                        solver_status="time limit",
-                    )
-                args: dict[str, Any] = {
-                    "x0": w,
-                    "p": cond.nlp_params(eps),
-                    "lbx": cond.lbx,
-                    "ubx": cond.ubx,
-                    "lbg": lbg,
-                    "ubg": ubg,
-                }
-                if lam_x is None:
-                    rungs = [(getattr(prepared, kind), cap) for kind, cap in COLD_LADDER]
-                else:
-                    competing = REFINE_MAX_ITER if seeds and len(seeds) > 1 else None
-                    rungs = [(prepared.warm, budget if budget is not None else competing)]
-                    args.update(lam_x0=lam_x, lam_g0=lam_g)
-                for solver, cap in rungs:
-                    t0 = time.perf_counter()
-                    prepared.listener.calls = 0
-                    prepared.listener.budget = cap
-                    out = solver(**args)
-                    stats = solver.stats()
-                    stages.append(
-                        StageRun(
-                            name,
-                            eps,
-                            stats["return_status"],
-                            bool(stats["success"]),
-                            int(stats["iter_count"]),
-                            float(out["f"]) * COST_SCALE,
-                            time.perf_counter() - t0,
-                        )
-                    )
-                    if stats["success"] or time.perf_counter() > deadline:
-                        break
-                stage_index += 1
-                w = np.asarray(out["x"]).ravel()
-                lam_x, lam_g = out["lam_x"], out["lam_g"]
-                if stats["return_status"] == "Maximum_WallTime_Exceeded" or (
-                    stats["return_status"] == "User_Requested_Stop" and time.perf_counter() > deadline
-                ):
-                    raise SolveFailed(
-                        "timed_out",
-                        "IPOPT stopped at the solve's time limit",
-                        solver_status=stats["return_status"],
-                    )
-                if not stats["success"]:
-                    break  # a stage that failed on every rung ends this start: continuing from it wastes time
-            last = stages[-1]
-            runs.append(
-                StartRun(
-                    name,
-                    stages,
-                    w,
-                    last.objective,
-                    last.success,
-                    np.asarray(lam_x).ravel(),
-                    np.asarray(lam_g).ravel(),
+
+    def run_start(name: str, ladder: tuple[tuple[str, int | None], ...]) -> StartRun:
+        nonlocal stage_index, stage_iterations
+        stages: list[StageRun] = []
+        w = seeds[name] if seeds else guess(conds[0], STARTS[name], widths[0])
+        lam_x, lam_g = duals[name] if duals else (None, None)
+        for eps, cond in zip(widths, conds, strict=True):
+            if time.perf_counter() > deadline:
+                raise SolveFailed(
+                    "timed_out", f"the time limit was reached before start {name}", solver_status="time limit"
                 )
-            )
+            args: dict[str, Any] = {
+                "x0": w,
+                "p": cond.nlp_params(eps),
+                "lbx": cond.lbx,
+                "ubx": cond.ubx,
+                "lbg": lbg,
+                "ubg": ubg,
+            }
+            if lam_x is None:
+                rungs = [(getattr(prepared, kind), cap) for kind, cap in ladder]
+            else:
+                competing = REFINE_MAX_ITER if seeds and len(seeds) > 1 else None
+                rungs = [(prepared.warm, budget if budget is not None else competing)]
+                args.update(lam_x0=lam_x, lam_g0=lam_g)
+            for solver, cap in rungs:
+                t0 = time.perf_counter()
+                prepared.listener.calls = 0
+                prepared.listener.budget = cap
+                out = solver(**args)
+                stats = solver.stats()
+                stages.append(
+                    StageRun(
+                        name,
+                        eps,
+                        stats["return_status"],
+                        bool(stats["success"]),
+                        int(stats["iter_count"]),
+                        float(out["f"]) * COST_SCALE,
+                        time.perf_counter() - t0,
+                    )
+                )
+                if stats["success"] or time.perf_counter() > deadline:
+                    break
+            stage_index += 1
+            stage_iterations = 0
+            w = np.asarray(out["x"]).ravel()
+            lam_x, lam_g = out["lam_x"], out["lam_g"]
+            if stats["return_status"] == "Maximum_WallTime_Exceeded" or (
+                stats["return_status"] == "User_Requested_Stop" and time.perf_counter() > deadline
+            ):
+                raise SolveFailed(
+                    "timed_out",
+                    "IPOPT stopped at the solve's time limit",
+                    solver_status=stats["return_status"],
+                )
+            if not stats["success"]:
+                break  # a stage that failed on every rung ends this start: continuing from it wastes time
+        last = stages[-1]
+        return StartRun(
+            name,
+            stages,
+            w,
+            last.objective,
+            last.success,
+            np.asarray(lam_x).ravel(),
+            np.asarray(lam_g).ravel(),
+            n,
+        )
+
+    try:
+        # Breadth first: every start gets the ladder's first rung; the later rungs only run when no start
+        # converged, so a start that will not converge costs one budget, not the whole ladder.
+        runs = [run_start(name, COLD_LADDER[:1]) for name in names]
+        if not seeds and not any(r.success for r in runs):
+            retried = {r.name: run_start(r.name, COLD_LADDER[1:]) for r in runs}
+            runs = [
+                StartRun(r.name, r.stages + retried[r.name].stages, *_tail(retried[r.name]), n) for r in runs
+            ]
     finally:
         prepared.listener.target = None
         prepared.listener.deadline = None

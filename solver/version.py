@@ -1,15 +1,20 @@
 """Versions that enter every cache key: change MODEL_VERSION whenever the numbers a scenario gives may
 change."""
 
-MODEL_VERSION = "1.1.0"
+MODEL_VERSION = "2.0.0"
 
-# Solver settings that change results; they are hashed with the scenario.
+# Solver settings that change results; they are hashed with the scenario, and solver/ reads them from here (the
+# one source): solve.py takes its tolerance, grids and basin tolerance, guess.py its scan of starts.
 SOLVER_SETTINGS: dict[str, object] = {
     "transcription": "dmoc-midpoint",
     "contact_widths_m": [0.004, 0.0005],
-    "starts": ["hold35", "hold25", "hold10"],
+    # the seat-off scan: each start holds the thighs on the seat for this % of the movement, then rises
+    "start_holds_pct": [5, 15, 25, 35, 45, 55],
     "coarse_nodes": 50,
-    "refinement": "warm-started, multipliers interpolated; basins within 5 % compared at 100 nodes",
-    "tol": 1e-8,
+    "compare_nodes": 100,
+    # distinct coarse basins within this share of the best are refined and compared on the compare grid
+    "basin_tolerance": 0.03,
+    "refinement": "warm-started, multipliers interpolated per node and scaled by the step ratio",
+    "tol": 1e-6,
     "torque_rate_weight_s2": 0.01,
 }

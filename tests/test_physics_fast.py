@@ -4,8 +4,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from solver.body import de_leva_body, paper_body
-from solver.conditions import conditions_for, static_torques
+from solver.body import de_leva_body, foot_for_height, paper_body
+from solver.conditions import conditions_for, static_torques, variant_params
 from solver.dynamics import (
     LAYOUT,
     SEAT_ALPHA_PER_M,
@@ -37,6 +37,7 @@ def _params(body, gravity=9.81, seat_on=0.0, damping=None):
         cost_scale=1.0,
         seat_alpha=SEAT_ALPHA_PER_M,
         seat_beta=SEAT_BETA_NS_M,
+        **variant_params(Scenario(), body, foot_for_height(1.75)),
     )
 
 
