@@ -17,6 +17,8 @@ FIELDS = {
     "body_mass_kg": "Body mass",
     "body_height_m": "Body height",
     "num_nodes": "Time nodes (accuracy)",
+    "shank_angle_deg": "Shank inclination (feet set back)",
+    "model_variant": "Model",
     "assist_knee_pct": "Knee device: share of the knee torque",
     "assist_hip_pct": "Hip device: share of the hip torque",
     "assist_profile": "Device torque profile",

@@ -21,6 +21,7 @@ from solver.scenario import LABEL_MAX_CHARS, LABEL_PATTERN, text_problem
 STUDY_MAX_POINTS = 50  # solves one study may fan out to
 SweepField = Literal[
     "duration_s",
+    "shank_angle_deg",
     "seat_height_pct",
     "knee_effort_weight",
     "knee_strength_pct",

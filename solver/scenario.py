@@ -344,12 +344,12 @@ def _canonical_float(v: float) -> float:
     return float(f"{v:.12g}") + 0.0
 
 
-def _example(name: str) -> dict[str, Any]:
+def _example(name: str, example: float | None = None) -> dict[str, Any]:
     lo, hi, unit, default = RANGES[name]
     extra: dict[str, Any] = {
         "minimum": lo,
         "maximum": hi,
-        "examples": [default if default is not None else lo],
+        "examples": [example if example is not None else default if default is not None else lo],
     }
     if unit:
         extra["x-unit"] = unit
@@ -433,7 +433,7 @@ class Scenario(BaseModel):
                 "positive (feet set back behind the knees); null = the model variant's own (physical: "
                 f"{_fmt(DEFAULT_SHANK_ANGLE_DEG['physical'])}, paper: {_fmt(DEFAULT_SHANK_ANGLE_DEG['paper'])})."
             ),
-            **_example("shank_angle_deg"),
+            **_example("shank_angle_deg", DEFAULT_SHANK_ANGLE_DEG[DEFAULT_MODEL_VARIANT]),
         ),
     ]
     model_variant: Annotated[

@@ -1,11 +1,15 @@
 """Physics checks on solved scenarios (slow tier): DEL residual, statics at the ends, inverse dynamics,
 the paper's trends, grid convergence and reproducibility."""
 
+import copy
+
 import numpy as np
 import pytest
 
+from solver.body import JOINTS, LINKS
+from solver.conditions import EXTENSOR_SIGN
 from solver.dynamics import continuous_functions
-from solver.inverse_dynamics import joint_torques
+from solver.inverse_dynamics import ground_reaction, joint_torques
 
 pytestmark = pytest.mark.slow
 F = continuous_functions()
@@ -17,10 +21,12 @@ def test_discrete_euler_lagrange_residual_is_at_solver_tolerance(solved):
     assert d["solver"]["success"]
     # IPOPT's tol is 1e-6 on residuals scaled by h * 100 N m; in N m that is about 1e-4 at most
     assert sol.dynamics_residual() < 1e-4
-    # and the check can fail: a perturbed torque history breaks the DEL
-    sol.u[40, 1] += 1.0
-    assert sol.dynamics_residual() > 0.1
-    sol.u[40, 1] -= 1.0
+    # and the check can fail: a perturbed torque history breaks the DEL (on a copy: the fixture is shared)
+    perturbed = copy.copy(sol)
+    perturbed.u = sol.u.copy()
+    perturbed.u[40, 1] += 1.0
+    assert perturbed.dynamics_residual() > 0.1
+    assert sol.dynamics_residual() < 1e-4
 
 
 def test_start_and_end_are_static_equilibria(solved):
@@ -36,25 +42,43 @@ def test_start_and_end_are_static_equilibria(solved):
     assert np.abs(sol.q[-1] - sol.q[-2]).max() < 0.1 * largest_step
 
 
+def _exported(result):
+    """Kinematics, forces and torques as a client reads them from the result (SI units, the model's u sign)."""
+    q = np.radians(np.array([result["link_angle_deg"][lk] for lk in LINKS]).T)
+    u = np.array([result["torque_Nm"][j] for j in JOINTS]).T * EXTENSOR_SIGN
+    seat = np.array([result["seat_force_N"]["x"], result["seat_force_N"]["y"]]).T
+    grf = np.array([result["grf_N"]["x"], result["grf_N"]["y"]]).T
+    h = result["time_s"][1] - result["time_s"][0]
+    return q, u, seat, grf, h
+
+
 def _id_error(sol):
-    """RMS difference between Newton-Euler torques on the solver's trajectory and the solver's own torques."""
-    h, q = sol.h, sol.q
+    """RMS difference between Newton-Euler torques (and ground force) from the exported kinematics and seat force
+    and the exported torques (and ground force): an independent inverse dynamics of what a client receives."""
+    q, u, seat, grf, h = _exported(sol.to_dict())
     qd = (q[2:] - q[:-2]) / (2 * h)
     qdd = (q[2:] - 2 * q[1:-1] + q[:-2]) / h**2
-    errs = []
+    torque_errs, force_errs = [], []
     for k in range(1, len(q) - 1):
-        seat = np.asarray(F["seat_force"](q[k], qd[k - 1], sol.p)).ravel()
-        errs.append(joint_torques(sol.body, q[k], qd[k - 1], qdd[k - 1], seat_force=seat) - sol.u[k])
-    return float(np.sqrt(np.mean(np.square(errs))))
+        torque_errs.append(joint_torques(sol.body, q[k], qd[k - 1], qdd[k - 1], seat_force=seat[k]) - u[k])
+        force_errs.append(ground_reaction(sol.body, q[k], qd[k - 1], qdd[k - 1], seat[k]) - grf[k])
+    return float(np.sqrt(np.mean(np.square(torque_errs)))), float(np.abs(force_errs).max())
 
 
-def test_inverse_dynamics_agree_and_converge_at_second_order(solved):
-    coarse = _id_error(solved(num_nodes=50))
-    fine = _id_error(solved(num_nodes=100))
+def test_inverse_dynamics_from_the_exported_forces_agree_and_converge_at_second_order(solved):
+    (coarse, coarse_grf), (fine, fine_grf) = _id_error(solved(num_nodes=50)), _id_error(solved(num_nodes=100))
     peak = np.abs(solved(num_nodes=100).u).max()
     assert fine < 0.02 * peak
     ratio = coarse / fine
     assert 2.5 < ratio < 6.5, (coarse, fine, ratio)
+    # the exported ground force is the momentum balance of the exported motion and seat force: Newton-Euler's
+    # (from central differences of the angles) and the export's (of the centres of mass) agree to O(h^2)
+    assert fine_grf < 1e-3 * solved().body.weight_N
+    assert 2.5 < coarse_grf / fine_grf < 6.5, (coarse_grf, fine_grf)
+
+
+# The paper's trends (a)-(d) hold on its own formulation and on the default physical model (bench/VALIDATION.md).
+VARIANTS = pytest.mark.parametrize("variant", ["paper", "physical"])
 
 
 def _peak(sol, joint):
@@ -65,15 +89,17 @@ def _grf(sol):
     return sol.to_dict()["peaks"]["grf_vertical_max_N"]
 
 
-def test_shorter_duration_raises_peak_torques_and_grf(solved):
-    fast, slow = solved(duration_s=1.0), solved(duration_s=1.8)
+@VARIANTS
+def test_shorter_duration_raises_peak_torques_and_grf(solved, variant):
+    fast, slow = solved(duration_s=1.0, model_variant=variant), solved(duration_s=1.8, model_variant=variant)
     for joint in ("knee", "hip"):
         assert _peak(fast, joint) > _peak(slow, joint)
     assert _grf(fast) > _grf(slow)
 
 
-def test_weaker_knee_lowers_knee_torque_raises_hip_torque_and_trunk_flexion(solved):
-    normal, weak = solved(), solved(knee_effort_weight=5)
+@VARIANTS
+def test_weaker_knee_lowers_knee_torque_raises_hip_torque_and_trunk_flexion(solved, variant):
+    normal, weak = solved(model_variant=variant), solved(knee_effort_weight=5, model_variant=variant)
     assert _peak(weak, "knee") < 0.8 * _peak(normal, "knee")
     assert _peak(weak, "hip") > _peak(normal, "hip")
     assert (
@@ -81,16 +107,21 @@ def test_weaker_knee_lowers_knee_torque_raises_hip_torque_and_trunk_flexion(solv
     )
 
 
-def test_lower_seat_raises_peak_grf_and_range_of_motion(solved):
-    low, high = solved(seat_height_pct=80), solved(seat_height_pct=120)
+@VARIANTS
+def test_lower_seat_raises_peak_grf_and_range_of_motion(solved, variant):
+    low, high = (
+        solved(seat_height_pct=80, model_variant=variant),
+        solved(seat_height_pct=120, model_variant=variant),
+    )
     assert _grf(low) > _grf(high)
     rom = lambda s, j: s.to_dict()["peaks"]["joints"][j]["range_of_motion_deg"]  # noqa: E731
     for joint in ("knee", "hip"):
         assert rom(low, joint) > rom(high, joint)
 
 
-def test_flexed_trunk_leaves_the_seat_earlier(solved):
-    upright, flexed = solved(), solved(trunk_flexion_deg=30)
+@VARIANTS
+def test_flexed_trunk_leaves_the_seat_earlier(solved, variant):
+    upright, flexed = solved(model_variant=variant), solved(trunk_flexion_deg=30, model_variant=variant)
     assert flexed.phases()["seat_off"]["pct"] < upright.phases()["seat_off"]["pct"]
 
 

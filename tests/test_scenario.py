@@ -60,9 +60,9 @@ def test_model_version_enters_the_id(monkeypatch):
     assert Scenario().scenario_id() != before
 
 
-# The default scenario's id before assist_profile existed (MODEL_VERSION 1.1.0): a new optional field must not
-# move any existing scenario's cache key.
-DEFAULT_ID = "7a7b177a24273726fda9f3793c92144c741aa883779ee45ece39be1893677a8e"
+# The default scenario's id at MODEL_VERSION 2.0.0 (model_variant and shank_angle_deg in the canonical form): an
+# optional field such as assist_profile must not move any existing scenario's cache key.
+DEFAULT_ID = "f0b227778803782a0c720c96c50ec02afea61986b00010112f0a54dbe81f42bc"
 KNEE_PROFILE = {"knee": {"points": [[0, 0], [20, 40], [60, 40], [100, 0]], "limit_Nm": 30}}
 
 
@@ -176,3 +176,32 @@ def test_assist_profile_is_documented_in_the_schema():
     pct, torque = points["items"]["prefixItems"]
     assert (pct["minimum"], pct["maximum"], torque["minimum"], torque["maximum"]) == (0, 100, -200, 200)
     assert joint["properties"]["limit_Nm"]["exclusiveMinimum"] == 0
+
+
+def test_model_variant_and_feet_placement():
+    default = Scenario()
+    assert default.model_variant == "physical" and default.balanced
+    assert default.shank_angle == 10.0 and default.canonical()["shank_angle_deg"] == 10.0
+    paper = Scenario(model_variant="paper")
+    assert not paper.balanced and paper.shank_angle == 0.0
+    # null is the variant's own placement: the same scenario (and id) as naming it; a change of variant takes the
+    # new variant's own placement
+    assert Scenario(shank_angle_deg=10).scenario_id() == default.scenario_id()
+    assert default.with_changes(model_variant="paper").scenario_id() == paper.scenario_id()
+    assert Scenario(model_variant="paper", shank_angle_deg=10).scenario_id() != paper.scenario_id()
+    assert paper.scenario_id() != default.scenario_id()
+
+
+@pytest.mark.parametrize(
+    "fields, words",
+    [
+        ({"model_variant": "pinned"}, ["model_variant", "'pinned'", '"physical", "paper"']),
+        ({"model_variant": 1}, ["model_variant", "1", '"physical", "paper"']),
+        ({"shank_angle_deg": 45}, ["shank_angle_deg", "45", "-10 to 30 deg"]),
+    ],
+)
+def test_model_fields_are_validated_with_field_value_and_range(fields, words):
+    with pytest.raises(ValueError) as err:
+        Scenario(**fields)
+    for w in words:
+        assert w in str(err.value)

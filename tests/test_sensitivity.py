@@ -7,9 +7,11 @@ pytestmark = pytest.mark.slow
 
 
 def test_the_two_methods_agree_within_five_percent(solved):
+    """On the paper variant, where no inequality is active along the rise (on the physical one the floor's active
+    constraints make some outputs one-sided in the parameters: the methods then differ by design)."""
     from solver.sensitivity import disagreement, sensitivities
 
-    sol = solved(num_nodes=50)
+    sol = solved(num_nodes=50, model_variant="paper")
     res = sensitivities(sol)
     assert res["max_relative_disagreement"] < 0.05
     assert disagreement(res["differences"], res["nlp"]) == res["max_relative_disagreement"]

@@ -13,13 +13,16 @@ import os
 import sys
 from typing import Any
 
-from solver.scenario import RANGES, Scenario
+from solver.scenario import DEFAULT_MODEL_VARIANT, MODEL_VARIANTS, RANGES, Scenario
+
+# What a null default means, for the help text of the fields whose default is null.
+RANGE_NULL_DEFAULTS = {"shank_angle_deg": "the model variant's own"}
 
 
 def _add_scenario_flags(parser: argparse.ArgumentParser) -> None:
     for name, (lo, hi, unit, default) in RANGES.items():
         kind = int if name == "num_nodes" else float
-        shown = "the paper's subject" if default is None else default
+        shown = default if default is not None else RANGE_NULL_DEFAULTS.get(name, "the paper's subject")
         parser.add_argument(
             "--" + name.replace("_", "-"),
             dest=name,
@@ -28,6 +31,14 @@ def _add_scenario_flags(parser: argparse.ArgumentParser) -> None:
             # argparse %-formats help text: a literal % (the unit "% of knee height") must be doubled
             help=f"{lo:g} to {hi:g} {unit} (default {shown})".replace("  ", " ").replace("%", "%%"),
         )
+    parser.add_argument(
+        "--model-variant",
+        dest="model_variant",
+        choices=list(MODEL_VARIANTS),
+        default=None,
+        help=f"the formulation (default {DEFAULT_MODEL_VARIANT}): "
+        + "; ".join(f"{k} = {v}" for k, v in MODEL_VARIANTS.items()),
+    )
     parser.add_argument(
         "--assist-profile",
         dest="assist_profile",
@@ -98,7 +109,7 @@ def _summary(result: dict[str, Any]) -> str:
 def _cmd_solve(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
-    names = (*RANGES, "assist_profile", "label")
+    names = (*RANGES, "model_variant", "assist_profile", "label")
     fields = {name: getattr(args, name) for name in names if getattr(args, name) is not None}
     try:
         scenario = Scenario.model_validate(fields)

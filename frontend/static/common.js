@@ -79,6 +79,7 @@ export function normalizeNumber(text) {
 }
 
 export function validateField(f, raw, badInput = false) {
+  if (f.type === "choice") return { value: raw, error: Object.hasOwn(f.choices, raw) ? null : `${f.name} = '${raw}' is not allowed` };
   if (f.type === "text") {
     if (raw === "") return { value: undefined, error: null };
     const n = [...raw].length; // code points, as Python's len()

@@ -9,7 +9,8 @@ import { ProfileEditor } from "./profile.js";
 export const GROUPS = [
   { id: "name", title: "Name", fields: ["label"], note: "Shown in the comparison legends and tables." },
   { id: "movement", title: "Movement", fields: ["duration_s"] },
-  { id: "seat", title: "Seat", fields: ["seat_height_pct"] },
+  { id: "seat", title: "Seat", fields: ["seat_height_pct", "shank_angle_deg"],
+    note: "Feet set back (a larger shank inclination) bring the body over the feet sooner." },
   { id: "knee", title: "Knee", fields: ["knee_effort_weight", "knee_strength_pct"],
     note: "A weak knee: raise the effort weight (knee torque costs more) or lower the strength (a cap on it)." },
   { id: "trunk", title: "Trunk", fields: ["trunk_flexion_deg"] },
@@ -17,9 +18,12 @@ export const GROUPS = [
   { id: "assist", title: "Assistive device", fields: ["assist_knee_pct", "assist_hip_pct"], collapsed: true, profile: true,
     note: "A device at the knee and/or the hip, of either kind: a constant share of that joint's torque, or a torque "
       + "profile it plays over the movement (below). One kind per joint." },
-  { id: "advanced", title: "Advanced", fields: ["num_nodes"], collapsed: true,
+  { id: "advanced", title: "Advanced", fields: ["model_variant", "num_nodes"], collapsed: true,
     note: "More nodes: a finer time grid and a slower solve." },
 ];
+
+// What an empty field means where the server's default is null and it is not a body field.
+const NULL_MEANS = { shank_angle_deg: "the model's own (physical 10 deg, paper 0 deg)" };
 
 let NAMES = {};
 
@@ -76,15 +80,21 @@ export class FieldGroups {
     const errId = `${id}-error`;
     let input;
     let hint;
-    if (f.type === "text") {
+    if (f.type === "choice") {
+      input = el("select", { id, name: f.name }, ...Object.entries(f.choices).map(([k, v]) =>
+        el("option", { value: k, selected: k === f.default ? "" : null }, `${k}: ${v}`)));
+      hint = f.description;
+    } else if (f.type === "text") {
       input = el("input", { type: "text", id, name: f.name, maxlength: f.max_length * 2, autocomplete: "off",
         placeholder: "e.g. patient A, low seat" });
       hint = `Text, at most ${f.max_length} characters; optional. ${f.description}`;
     } else {
       const dflt = f.default ?? this.paper[f.name];
       input = el("input", { type: "text", id, name: f.name, inputmode: f.integer ? "numeric" : "decimal",
-        autocomplete: "off", value: f.default ?? "", placeholder: f.default === null ? `paper subject: ${fmtG(dflt)}` : null });
-      const dText = f.default === null ? `empty = the paper's subject (${fmtG(dflt)}${f.unit ? ` ${f.unit}` : ""})`
+        autocomplete: "off", value: f.default ?? "",
+        placeholder: f.default === null ? (NULL_MEANS[f.name] ?? `paper subject: ${fmtG(dflt)}`) : null });
+      const dText = NULL_MEANS[f.name] ? `empty = ${NULL_MEANS[f.name]}`
+        : f.default === null ? `empty = the paper's subject (${fmtG(dflt)}${f.unit ? ` ${f.unit}` : ""})`
         : `default ${fmtG(f.default)}${f.unit ? ` ${f.unit}` : ""}`;
       // the body fields' descriptions speak of null: the Patient group's note says it for a clinician
       hint = `${rangeText(f)}; ${dText}.` + (f.default === null ? "" : ` ${f.description}`);
@@ -93,7 +103,7 @@ export class FieldGroups {
     input.setAttribute("aria-describedby", `${hintId} ${errId}`);
     input.addEventListener("input", () => this.check(input));
     input.addEventListener("blur", () => this.check(input));
-    const unit = f.type === "text" ? null : el("span", { class: "unit" }, f.unit || "no unit");
+    const unit = f.type === "text" || f.type === "choice" ? null : el("span", { class: "unit" }, f.unit || "no unit");
     return el("div", { class: "field" },
       el("label", { for: id }, friendly(f.name), " ", el("code", { class: "fname" }, f.name)),
       el("div", { class: "input-row" }, input, unit),
@@ -111,7 +121,8 @@ export class FieldGroups {
 
   check(input) {
     const f = this.fields[input.dataset.field];
-    const { value, error } = validateField(f, f.type === "text" ? input.value : normalizeNumber(input.value));
+    const raw = f.type === "text" || f.type === "choice" ? input.value : normalizeNumber(input.value);
+    const { value, error } = validateField(f, raw);
     this.setError(input, error);
     return { value, error };
   }
@@ -138,7 +149,7 @@ export class FieldGroups {
     for (const input of this.inputs()) {
       const f = this.fields[input.dataset.field];
       const v = Object.hasOwn(scenario, f.name) ? scenario[f.name] : f.default;
-      input.value = v === null || v === undefined ? "" : String(v);
+      input.value = v === null || v === undefined ? (f.type === "choice" ? f.default : "") : String(v);
       this.setError(input, null);
     }
     this.profile?.set(scenario.assist_profile ?? null);

@@ -57,7 +57,10 @@ def test_form_submit_progress_result_and_the_comparison_set(page, app_server, sc
         inp = page.locator(f"#f-{f['name']}")
         assert inp.count() == 1, f["name"]
         assert page.locator(f"label[for='f-{f['name']}']").count() == 1
-        if f.get("type") != "text":
+        if f.get("type") == "choice":  # a select offering every choice, the default selected
+            assert inp.locator("option").count() == len(f["choices"])
+            assert inp.input_value() == f["default"]
+        elif f.get("type") != "text":
             hint = page.locator(f"#f-{f['name']}-hint").text_content()
             assert f"{f['minimum']:g} to {f['maximum']:g}" in hint, hint
             if f["default"] is not None:

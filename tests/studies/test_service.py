@@ -11,6 +11,7 @@ import math
 import httpx
 import pytest
 
+from solver.guess import STARTS
 from tests.service.conftest import wait_finished
 from tests.studies.conftest import STUDY_NODES, wait_study
 from tests.studies.opensim_reader import read_storage
@@ -166,7 +167,8 @@ def test_a_point_whose_seed_left_no_optimum_gets_the_full_strategy(study_redis, 
         "used": False,
         "reason": "the seed solve has no stored optimum",
     }
-    assert body["result"]["solver"]["strategy"]["chosen_start"] in ("hold35", "hold25", "hold10")
+    strategy = body["result"]["solver"]["strategy"]
+    assert strategy["chosen"]["start"] in STARTS and strategy["chosen_start"].split("@")[0] in STARTS
 
 
 def test_unknown_study_is_404_and_invalid_studies_are_422(sclient: httpx.Client):

@@ -22,7 +22,15 @@ from fastapi.responses import Response
 
 from app import names
 from app.errors import Problem
-from solver.scenario import LABEL_MAX_CHARS, PAPER_SUBJECT_HEIGHT_M, PAPER_SUBJECT_MASS_KG, RANGES, Scenario
+from solver.scenario import (
+    DEFAULT_MODEL_VARIANT,
+    LABEL_MAX_CHARS,
+    MODEL_VARIANTS,
+    PAPER_SUBJECT_HEIGHT_M,
+    PAPER_SUBJECT_MASS_KG,
+    RANGES,
+    Scenario,
+)
 
 router = APIRouter(include_in_schema=False)
 STATIC = Path(__file__).resolve().parents[3] / "frontend" / "static"
@@ -92,6 +100,17 @@ def field_table() -> dict[str, Any]:
                 "description": info.description,
             }
         )
+    variant = Scenario.model_fields["model_variant"]
+    fields.append(
+        {
+            "name": "model_variant",
+            "type": "choice",
+            "choices": MODEL_VARIANTS,
+            "default": DEFAULT_MODEL_VARIANT,
+            "nullable": False,
+            "description": variant.description,
+        }
+    )
     label = Scenario.model_fields["label"]
     fields.append(
         {
