@@ -115,9 +115,11 @@ def _load(
 
 
 def forces_mot(result: dict[str, Any], name: str = "external_loads") -> str:
-    """Ground reaction (`ground_` at the centre of pressure) and seat force (`seat_` at the hip joint), N and m."""
+    """Ground reaction (`ground_` at the centre of pressure, on the floor: the ankle height below the ankle, as the
+    model's foot balance puts it) and seat force (`seat_` at the hip joint), N and m, origin at the ankle."""
     n = len(result["time_s"])
     cop = _filled(result["cop_x_m"])
+    floor_y = -result["foot"]["ankle_height_m"] if result.get("foot") else 0.0
     pos = result.get("joint_positions_m")
     if pos is not None:
         hip = pos["points"].index("hip")
@@ -126,6 +128,6 @@ def forces_mot(result: dict[str, Any], name: str = "external_loads") -> str:
     else:
         hip_x = hip_y = [0.0] * n
     cols: list[tuple[str, Sequence[Any]]] = [("time", result["time_s"])]
-    cols += _load("ground_", result["grf_N"]["x"], result["grf_N"]["y"], cop, [0.0] * n)
+    cols += _load("ground_", result["grf_N"]["x"], result["grf_N"]["y"], cop, [floor_y] * n)
     cols += _load("seat_", result["seat_force_N"]["x"], result["seat_force_N"]["y"], hip_x, hip_y)
     return storage(name, cols, in_degrees=False)

@@ -22,12 +22,14 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != os.path.dirname(os.path.abspath(__file__))]
 sys.path.insert(0, ROOT)
 
-PAPER = (
+# The 9 distinct scenarios of the paper's four experiments, on the default (physical) model and on the paper variant.
+PAPER_FIELDS = (
     [{"duration_s": d} for d in (1.0, 1.3, 1.8, 2.3)]
     + [{"knee_effort_weight": w} for w in (5.0, 20.0)]
     + [{"seat_height_pct": h} for h in (80.0, 120.0)]
     + [{"trunk_flexion_deg": 30.0}]
 )
+PAPER = PAPER_FIELDS + [dict(f, model_variant="paper") for f in PAPER_FIELDS]
 
 
 def _one(fields: dict) -> dict:
@@ -141,9 +143,11 @@ def main() -> None:
         results = [(f, _one(dict(f, num_nodes=100))) for f in PAPER]
         total = time.perf_counter() - t0
         print(f"paper experiment set, {len(PAPER)} distinct scenarios at 100 nodes: {total:.1f} s end to end")
+        worst = max(results, key=lambda fr: fr[1]["wall_s"])
+        print(f"  slowest: {json.dumps(worst[0])} {worst[1]['wall_s']:.2f} s")
         for f, r in results:
             print(
-                f"  {json.dumps(f):<32} {r['wall_s']:6.2f} s  {r['iterations']:5d} iterations  "
+                f"  {json.dumps(f):<58} {r['wall_s']:6.2f} s  {r['iterations']:5d} iterations  "
                 f"J {r['objective']:.1f}"
             )
 

@@ -51,6 +51,14 @@ REFINE_MAX_ITER = 100
 # (solver, iteration budget) per rung; budgets in iterations keep it deterministic. The first rung starts with
 # mu_init 1e-2: on model 2.0's default it took 37-49 iterations where mu_init 0.1 took 93-314 (25-100 nodes).
 COLD_LADDER: tuple[tuple[str, int | None], ...] = (("retry", 150), ("cold", 200), ("retry", 400))
+# A cold start whose objective, after DROP_AFTER iterations, is still above CLEARLY_WORSE times the lowest
+# first-stage optimum found so far is heading for a worse basin or nowhere: it is stopped there. Seen on model 2.0:
+# the 5 %-hold start converging to J 15-22 times the best (default scenario), and the 5 % and 15 % holds at 1.0 s
+# wandering at J 80 times the best until their 148-iteration budget ran out (60 % of that solve's time). At 1.5
+# times and 20 iterations, a start that later reached the best basin was dropped.
+CLEARLY_WORSE = 5.0
+DROP_AFTER = 30
+DROPPED_STATUS = "Dropped_Clearly_Worse"
 # A warm start from a neighbour's optimum that needs more than this has not carried over: the full strategy runs.
 SEED_MAX_ITER = 60
 # The grid on which the refined coarse basins are compared.
@@ -92,7 +100,8 @@ class _Listener(ca.Callback):
     def __init__(self, name: str, nx: int, ng: int, np_: int) -> None:
         ca.Callback.__init__(self)
         self.nx, self.ng, self.np_ = nx, ng, np_
-        self.target: Callable[[float, np.ndarray], None] | None = None
+        # called with (objective, g) at every iteration; a true answer stops IPOPT (the start is dropped)
+        self.target: Callable[[float, np.ndarray], bool] | None = None
         self.deadline: float | None = None  # time.perf_counter() value past which IPOPT is asked to stop
         self.budget: int | None = None  # iterations this IPOPT call may take
         self.calls = 0
@@ -123,13 +132,14 @@ class _Listener(ca.Callback):
         return ca.Sparsity(0, 0)
 
     def eval(self, arg: Sequence[ca.DM]) -> list[ca.DM]:
+        drop = False
         if self.target is not None:
-            self.target(float(arg[1]), np.asarray(arg[2]).ravel())
+            drop = bool(self.target(float(arg[1]), np.asarray(arg[2]).ravel()))
         # A nonzero return stops IPOPT (User_Requested_Stop): one time limit for the whole solve, without
         # rebuilding solvers per limit.
         self.calls += 1
         stop = self.deadline is not None and time.perf_counter() > self.deadline
-        stop = stop or (self.budget is not None and self.calls > self.budget)
+        stop = stop or (self.budget is not None and self.calls > self.budget) or drop
         return [ca.DM(1 if stop else 0)]
 
 
@@ -501,17 +511,30 @@ def _multistart(
     stage_index = 0
 
     stage_iterations = 0
+    # the lowest first-stage objective a cold start has converged to so far: a later cold start whose iterate is
+    # feasible and clearly above it is heading for a worse basin and is dropped there
+    bar: float | None = None
+    watching = False  # true while a cold start's first stage runs
+    dropped = False
 
-    def on_iteration(f: float, g: np.ndarray) -> None:
-        nonlocal iterations, stage_iterations
+    def on_iteration(f: float, g: np.ndarray) -> bool:
+        nonlocal iterations, stage_iterations, dropped
         iterations += 1
         stage_iterations += 1
+        violation = _violation(prepared, g, lbg, ubg)
+        if (
+            watching
+            and bar is not None
+            and stage_iterations > DROP_AFTER
+            and f * COST_SCALE > CLEARLY_WORSE * bar
+        ):
+            dropped = True
         if progress is not None:
             progress(
                 {
                     "iteration": iterations,
                     "objective": f,
-                    "constraint_violation": _violation(prepared, g, lbg, ubg),
+                    "constraint_violation": violation,
                     "elapsed_s": time.perf_counter() - t_start,
                     "stage": stage_index + 1,
                     "stages": stage_total,
@@ -522,6 +545,7 @@ def _multistart(
                     "fraction": min(1.0, (stage_index + min(stage_iterations / 100.0, 0.9)) / stage_total),
                 }
             )
+        return dropped
 
     prepared.listener.target = on_iteration
     prepared.listener.deadline = deadline
@@ -529,7 +553,7 @@ def _multistart(
     conds = [conditions_for(scenario_obj, eps) for eps in widths]
 
     def run_start(name: str, ladder: tuple[tuple[str, int | None], ...]) -> StartRun:
-        nonlocal stage_index, stage_iterations
+        nonlocal stage_index, stage_iterations, bar, watching, dropped
         stages: list[StageRun] = []
         w = seeds[name] if seeds else guess(conds[0], STARTS[name], widths[0])
         lam_x, lam_g = duals[name] if duals else (None, None)
@@ -552,25 +576,31 @@ def _multistart(
                 competing = REFINE_MAX_ITER if seeds and len(seeds) > 1 else None
                 rungs = [(prepared.warm, budget if budget is not None else competing)]
                 args.update(lam_x0=lam_x, lam_g0=lam_g)
+            first_cold = lam_x is None and eps == widths[0]
             for solver, cap in rungs:
                 t0 = time.perf_counter()
                 prepared.listener.calls = 0
                 prepared.listener.budget = cap
+                watching, dropped = first_cold, False
                 out = solver(**args)
+                watching = False
                 stats = solver.stats()
                 stages.append(
                     StageRun(
                         name,
                         eps,
-                        stats["return_status"],
+                        DROPPED_STATUS if dropped else stats["return_status"],
                         bool(stats["success"]),
                         int(stats["iter_count"]),
                         float(out["f"]) * COST_SCALE,
                         time.perf_counter() - t0,
                     )
                 )
-                if stats["success"] or time.perf_counter() > deadline:
+                if stats["success"] or time.perf_counter() > deadline or dropped:
                     break
+            if first_cold and stats["success"]:
+                objective = float(out["f"]) * COST_SCALE
+                bar = objective if bar is None else min(bar, objective)
             stage_index += 1
             stage_iterations = 0
             w = np.asarray(out["x"]).ravel()

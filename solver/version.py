@@ -8,9 +8,10 @@ MODEL_VERSION = "2.0.0"
 SOLVER_SETTINGS: dict[str, object] = {
     "transcription": "dmoc-midpoint",
     "contact_widths_m": [0.004, 0.0005],
-    # the seat-off scan: each start holds the thighs on the seat for this % of the movement, then rises
-    "start_holds_pct": [5, 15, 25, 35, 45, 55],
-    "coarse_nodes": 50,
+    # the seat-off scan: each start holds the thighs on the seat for this % of the movement, then rises; tried in
+    # this order (middle out, so that a good optimum is known early and worse basins are dropped on the way)
+    "start_holds_pct": [35, 45, 25, 55, 15, 5],
+    "coarse_nodes": 30,
     "compare_nodes": 100,
     # distinct coarse basins within this share of the best are refined and compared on the compare grid
     "basin_tolerance": 0.03,
