@@ -89,6 +89,24 @@ def evaluation_share(nodes: int) -> float:
     return evals / total
 
 
+def breakdown(fields: dict) -> str:
+    """Where one solve's time goes: per start and grid, its iterations, wall time and outcome."""
+    from solver.scenario import Scenario
+    from solver.solve import solve_raw
+
+    raw = solve_raw(Scenario(**fields))
+    lines, total = [], 0.0
+    for run in raw.starts:
+        wall = sum(st.wall_s for st in run.stages)
+        total += wall
+        outcome = "chosen" if run is raw.chosen else ("converged" if run.success else run.stages[-1].status)
+        lines.append(
+            f"  {run.name:<12} {run.num_nodes:>4} nodes {run.iterations:>4} iterations {wall:6.3f} s  {outcome}"
+        )
+    head = f"where the time goes, {json.dumps(fields)}: {raw.wall_s:.2f} s in all, {total:.2f} s inside IPOPT"
+    return "\n".join([head, *lines])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--nodes", type=int, nargs="*", default=[50, 100, 200, 400])
@@ -138,6 +156,8 @@ def main() -> None:
         f"very first solve on a new machine (empty cache), 100 nodes: {first_ever['total_s']:.1f} s "
         f"(of which prepare incl. code generation and gcc {first_ever['import_prepare_s']:.1f} s)"
     )
+    print(breakdown({}))
+    print(breakdown({"duration_s": 1.0}))
     if not args.no_paper:
         t0 = time.perf_counter()
         results = [(f, _one(dict(f, num_nodes=100))) for f in PAPER]

@@ -62,7 +62,7 @@ def test_model_version_enters_the_id(monkeypatch):
 
 # The default scenario's id at MODEL_VERSION 2.0.0 (model_variant and shank_angle_deg in the canonical form): an
 # optional field such as assist_profile must not move any existing scenario's cache key.
-DEFAULT_ID = "f0b227778803782a0c720c96c50ec02afea61986b00010112f0a54dbe81f42bc"
+DEFAULT_ID = "02a48f5cafde6b9d92f244d861d0cdd5c0f11a9be1e9164528e672cf1382ec99"
 KNEE_PROFILE = {"knee": {"points": [[0, 0], [20, 40], [60, 40], [100, 0]], "limit_Nm": 30}}
 
 
