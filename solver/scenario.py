@@ -186,8 +186,6 @@ def _label(v: Any) -> Any:
 
 
 def _model_variant(v: Any) -> Any:
-    if v is None:
-        return DEFAULT_MODEL_VARIANT
     if not isinstance(v, str) or v not in MODEL_VARIANTS:
         allowed = ", ".join(f'"{k}"' for k in MODEL_VARIANTS)
         raise ValueError(f"model_variant = {_shown(v)} is not a model variant; allowed: {allowed}")

@@ -197,6 +197,7 @@ def test_model_variant_and_feet_placement():
     [
         ({"model_variant": "pinned"}, ["model_variant", "'pinned'", '"physical", "paper"']),
         ({"model_variant": 1}, ["model_variant", "1", '"physical", "paper"']),
+        ({"model_variant": None}, ["model_variant", "None", '"physical", "paper"']),
         ({"shank_angle_deg": 45}, ["shank_angle_deg", "45", "-10 to 30 deg"]),
     ],
 )

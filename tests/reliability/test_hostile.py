@@ -118,7 +118,7 @@ def test_an_impossible_scenario_fails_cleanly_with_its_reason_and_is_not_retried
 def test_a_solve_cannot_hold_a_worker_past_its_time_limit(procs: Procs) -> None:
     r = procs.redis()
     procs.worker(r.url, prepare_nodes=None)
-    limit = 1.0
+    limit = 3.0  # far below the 400-node solve, above the 20-node one (0.5-0.8 s idle, model 2.0) on a busy machine
     with httpx.Client(base_url=procs.api(r.url, STS_SOLVER_TIME_LIMIT_S=str(limit)), timeout=10) as client:
         # ~8 s unlimited at 400 nodes; build the NLP once first so that the timing below is the solve's own
         sid = client.post("/api/v1/solves", json={"num_nodes": 400, "duration_s": 2.6}).json()["id"]
