@@ -79,7 +79,11 @@ export function normalizeNumber(text) {
 }
 
 export function validateField(f, raw, badInput = false) {
-  if (f.type === "choice") return { value: raw, error: Object.hasOwn(f.choices, raw) ? null : `${f.name} = '${raw}' is not allowed` };
+  // a choice at its default is left out, as an empty number field is: the server fills in the same default
+  if (f.type === "choice") {
+    if (!Object.hasOwn(f.choices, raw)) return { value: raw, error: `${f.name} = '${raw}' is not allowed` };
+    return { value: raw === f.default ? undefined : raw, error: null };
+  }
   if (f.type === "text") {
     if (raw === "") return { value: undefined, error: null };
     const n = [...raw].length; // code points, as Python's len()

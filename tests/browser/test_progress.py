@@ -39,6 +39,8 @@ def test_progress_moves_forward_in_words(page, app_server, screenshots):
                      json={"duration_s": 2.15, "num_nodes": NODES, "label": "progress"}).json()["result"]
     total = res["solver"].get("iterations_total") or res["solver"]["iterations_all_starts"]
     assert final == f"Finished in {res['solver']['wall_time_s']:.2f} s: {total} IPOPT iterations in all", final
-    assert events > 0 and "Solving…" in texts  # the worker's words (until the solver names its activities)
+    # the solver names its activities (model 2.0): the scan of starts in words, never IPOPT's
+    starts = len(res["solver"]["settings"]["start_holds_pct"])
+    assert events > 0 and f"Trying {starts} ways to rise…" in texts, texts
     assert page.eval_on_selector("#progress-bar", "b => b.value") == 1
     page.locator("#run").screenshot(path=str(screenshots / "progress-finished.png"))
