@@ -101,7 +101,8 @@ def test_a_warm_started_points_sensitivity_is_found_under_its_scenario(procs: Pr
         plain = client.get(f"/api/v1/solves/{seeded['solve_id']}").json()["result"]["scenario_id"]
         assert plain != seeded["solve_id"]
         # the task stores a sensitivity under the plain scenario id (it solves the scenario afresh)
-        conn.set(store.sensitivity_key(plain), store.dumps({"scenario_id": plain, "ranking": {}}))
+        table = {"scenario_id": plain, "ranking": {}, "parameters": [], "nlp": {}, "differences": {}}
+        conn.set(store.sensitivity_key(plain), store.dumps(table))
         got = client.get(f"/api/v1/solves/{seeded['solve_id']}/sensitivity").json()
         assert got["status"] == "finished", got
         assert client.post(f"/api/v1/solves/{seeded['solve_id']}/sensitivity").status_code == 200
