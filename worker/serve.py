@@ -1,11 +1,14 @@
 """`sts serve` and `sts worker --count N`: start and supervise the service's processes on one machine.
 
 serve: a private redis-server (unless STS_REDIS_URL is given) bound to loopback only (127.0.0.1 and, where the
-machine has it, ::1) on a free port, with `--requirepass` when STS_REDIS_PASSWORD is set and `noeviction` -- ephemeral
-(`--save "" --appendonly no`, in a temporary directory) by default, or with an append-only file in `--data-dir`
-(`appendfsync everysec`, as in compose) so the queue and results survive a restart; N worker processes; uvicorn.
-Ctrl-C or SIGTERM stops everything: uvicorn first, then the workers (warm shutdown: a running solve may finish; then
-cold after 5 s, since an idle RQ worker only notices a warm shutdown when its blocking dequeue returns), then Redis.
+machine has it, ::1) on a free port, with `--requirepass` when STS_REDIS_PASSWORD is set, `maxmemory`
+(STS_REDIS_MAXMEMORY) with volatile-lru, and an append-only file (`appendfsync everysec`, as in compose): in a
+temporary directory removed when serve stops by default (so a supervised restart of Redis loses nothing queued), or
+in `--data-dir` so the queue and results also survive serve itself; N worker processes; uvicorn (api_cmd).
+Every child is supervised: one that dies is restarted with backoff (Supervisor.watch) while the rest keep serving.
+Ctrl-C or SIGTERM stops everything: uvicorn first, then the workers (a running solve may finish within the
+workers' STS_SHUTDOWN_GRACE_S, then goes back on the queue without spending a retry; a second Ctrl-C gives it
+back at once), then Redis.
 """
 
 from __future__ import annotations
@@ -101,7 +104,8 @@ def start_redis(
         workdir = data_dir
     else:
         tmp = workdir = tempfile.mkdtemp(prefix="sts-redis-")
-    cmd = [exe, *redis_server_args(port, workdir, bool(data_dir), password, maxmemory)]
+    # AOF in the temporary directory too: if Redis dies, the supervisor restarts it on the same files
+    cmd = [exe, *redis_server_args(port, workdir, True, password, maxmemory)]
     proc = subprocess.Popen(cmd, start_new_session=True)
     if not wait_for_port("127.0.0.1", port, 10, proc):
         proc.kill()
@@ -289,7 +293,7 @@ def serve(host: str, port: int, workers: int, data_dir: str | None = None) -> in
             env["STS_REDIS_URL"] = redis_url
             print(
                 f"started redis-server at {redacted(redis_url)} "
-                f"({'AOF in ' + data_dir if data_dir else 'ephemeral'}"
+                f"(AOF in {data_dir if data_dir else 'a temporary directory, removed at the end'}"
                 f"{', password required' if password else ''}, maxmemory {settings.redis_maxmemory} volatile-lru)",
                 flush=True,
             )

@@ -1,4 +1,5 @@
-"""Dying parts: `sts serve` replaces a killed worker while the API keeps answering; a worker rides out a Redis
+"""Dying parts: `sts serve` replaces a killed worker while the API keeps answering, and its killed Redis without
+losing a queued job; a worker rides out a Redis
 outage in the middle of a solve and needs no restart by hand; SIGTERM lets a running solve finish within the
 grace, or gives the job back to the queue without spending one of its retries. Real processes throughout."""
 
@@ -42,7 +43,8 @@ def _workers(serve_pid: int) -> list[int]:
     return [pid for pid, cmd in _children(serve_pid).items() if "worker.cli worker" in cmd]
 
 
-def test_a_killed_worker_is_replaced_while_the_api_keeps_answering(tmp_path: Path) -> None:
+def _serve(tmp_path: Path) -> tuple[subprocess.Popen, int, Path]:
+    """`sts serve --workers 1` with its private Redis, fast liveness and a short restart backoff."""
     port = free_port()
     env = {k: v for k, v in env_for("").items() if k != "STS_REDIS_URL"}
     env.update(
@@ -54,17 +56,35 @@ def test_a_killed_worker_is_replaced_while_the_api_keeps_answering(tmp_path: Pat
             [sys.executable, "-m", "worker.cli", "serve", "--port", str(port), "--workers", "1"],
             cwd=REPO, env=env, stdout=fh, stderr=subprocess.STDOUT,
         )  # fmt: skip
+    return serve, port, log
+
+
+def _wait_live(client: httpx.Client, serve: subprocess.Popen, log: Path) -> None:
+    deadline = time.monotonic() + 240
+    while True:
+        try:
+            if client.get("/api/v1/health").json()["workers"]["live"] >= 1:
+                return
+        except (httpx.HTTPError, ValueError, KeyError):
+            pass
+        assert serve.poll() is None and time.monotonic() < deadline, log.read_text()
+        time.sleep(0.2)
+
+
+def _stop(serve: subprocess.Popen) -> None:
+    serve.send_signal(signal.SIGINT)
+    try:
+        serve.wait(timeout=60)
+    except subprocess.TimeoutExpired:
+        serve.kill()
+        serve.wait(timeout=10)
+
+
+def test_a_killed_worker_is_replaced_while_the_api_keeps_answering(tmp_path: Path) -> None:
+    serve, port, log = _serve(tmp_path)
     try:
         with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=5) as client:
-            deadline = time.monotonic() + 240
-            while True:
-                try:
-                    if client.get("/api/v1/health").json()["workers"]["live"] >= 1:
-                        break
-                except httpx.HTTPError:
-                    pass
-                assert serve.poll() is None and time.monotonic() < deadline, log.read_text()
-                time.sleep(0.2)
+            _wait_live(client, serve, log)
             first = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 1.55}).json()["id"]
             assert poll_until_done(client, first, 120)["status"] == "finished"
             (victim,) = _workers(serve.pid)
@@ -90,12 +110,31 @@ def test_a_killed_worker_is_replaced_while_the_api_keeps_answering(tmp_path: Pat
         assert f"workers (pid {victim}) killed by signal 9" in text and "restarting in" in text, text
         assert "workers: restarted as pid" in text, text
     finally:
-        serve.send_signal(signal.SIGINT)
-        try:
-            serve.wait(timeout=60)
-        except subprocess.TimeoutExpired:
-            serve.kill()
-            serve.wait(timeout=10)
+        _stop(serve)
+
+
+def test_sts_serve_restarts_its_redis_and_loses_no_queued_job(tmp_path: Path) -> None:
+    serve, port, log = _serve(tmp_path)
+    try:
+        with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=5) as client:
+            _wait_live(client, serve, log)
+            sids = [
+                client.post("/api/v1/solves", json={"num_nodes": 100, "duration_s": 1.0 + i / 10}).json()[
+                    "id"
+                ]
+                for i in range(5)
+            ]
+            time.sleep(1.5)  # the append-only file is synced every second
+            (redis_pid,) = [pid for pid, cmd in _children(serve.pid).items() if "redis-server" in cmd]
+            os.kill(redis_pid, signal.SIGKILL)
+            for sid in sids:
+                assert poll_until_done(client, sid, 240)["status"] == "finished", sid
+        text = log.read_text()
+        assert f"redis (pid {redis_pid}) killed by signal 9" in text and "redis: restarted as pid" in text, (
+            text
+        )
+    finally:
+        _stop(serve)
 
 
 def test_a_redis_outage_during_a_solve_needs_no_restart_by_hand(procs: Procs) -> None:
