@@ -160,6 +160,23 @@ def verdict(field: str, fs: list[dict[str, Any]]) -> str:
     return ", ".join(f"{k}: {'yes' if v else 'no'}" for k, v in checks.items())
 
 
+def feet_table() -> list[str]:
+    """What moving the feet does (physical variant, Table 1 body): the seated start's shank inclination."""
+    rows = [
+        "| shank inclination (deg, feet back +) | knee N m/kg/leg | hip N m/kg/leg | seat-off % | "
+        "COM x at seat-off (m) | J |",
+        "|---|---|---|---|---|---|",
+    ]
+    for angle in (-10.0, 0.0, 10.0, 20.0, 30.0):
+        f = _solve(shank_angle_deg=angle)
+        rows.append(
+            f"| {angle:g} | {f['knee_Nm_kg_leg']:.2f} | {f['hip_Nm_kg_leg']:.2f} | {f['seat_off_pct']:.0f} | "
+            f"{f['com_x_m']:+.3f} | {f['J']:.0f} |"
+        )
+        print(rows[-1], file=sys.stderr, flush=True)
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--write", action="store_true", help="store the tables in bench/VALIDATION.md")
@@ -174,6 +191,10 @@ def main(argv: list[str] | None = None) -> int:
         "## The paper's trends on both variants (Table 1 body, 100 nodes)",
         "",
         *trend_table(),
+        "",
+        "## Feet placement (physical variant, Table 1 body, 1.8 s, 100 nodes)",
+        "",
+        *feet_table(),
         "",
         f"Measured with `python -m bench.validation --write` in {time.perf_counter() - t0:.0f} s.",
     ]
