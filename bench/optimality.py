@@ -66,11 +66,15 @@ def scan(scenario: Scenario, holds: tuple[int, ...]) -> tuple[float, str, int]:
     best, best_name, converged = float("inf"), "", 0
     for pct in holds:
         start = guess.start_named(pct)
-        guess.STARTS.setdefault(start.name, start)  # the scan's own starts, beside the strategy's
-        try:
+        own = start.name not in guess.STARTS
+        guess.STARTS.setdefault(start.name, start)  # the scan's start, for this call only: the strategy's own
+        try:  # list (solver.version) must stay as it is for the reported solves
             raw = _multistart(scenario, None, time.perf_counter() + 300, [start.name])
         except SolveFailed:
             continue
+        finally:
+            if own:
+                del guess.STARTS[start.name]
         converged += 1
         if raw.chosen.objective < best:
             best, best_name = raw.chosen.objective, start.name

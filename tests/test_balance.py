@@ -65,3 +65,27 @@ def test_feet_set_back_bring_the_mass_over_the_feet(solved):
     """Moving the feet back (a larger shank inclination) is what clinicians instruct: it lowers the effort."""
     under, back = solved(shank_angle_deg=0).to_dict(), solved(shank_angle_deg=20).to_dict()
     assert back["solver"]["objective"] < under["solver"]["objective"]
+
+
+@pytest.mark.parametrize("variant, words", [("physical", "held there by the model"), ("paper", "not constrained")])
+def test_the_cli_states_the_balance_verdict(tmp_path, variant, words):
+    """`sts solve` says where the centre of pressure went and whether the model held it there."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    out = tmp_path / "r.json"
+    run = subprocess.run(
+        [sys.executable, "-m", "worker.cli", "solve", "--num-nodes", "30", "--model-variant", variant, "-o", str(out)],
+        capture_output=True,
+        text=True,
+        cwd=Path(__file__).resolve().parent.parent,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stderr
+    line = next(ln for ln in run.stdout.splitlines() if ln.startswith("centre of pressure"))
+    assert words in line
+    result = json.loads(out.read_text())
+    assert ("within the foot" in line) == result["balance"]["cop_within_foot"]
+    assert f"{result['balance']['min_vertical_grf_bw']:.2f} BW" in line

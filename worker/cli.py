@@ -59,6 +59,21 @@ def _json_object(text: str) -> Any:
         raise argparse.ArgumentTypeError(f"not valid JSON ({exc})") from exc
 
 
+def _balance_line(result: dict[str, Any]) -> str:
+    """Whether the feet could do what the rise asks of the floor (model 2.0's balance verdict)."""
+    bal, foot = result["balance"], result["foot"]
+    where = (
+        "within the foot"
+        if bal["cop_within_foot"]
+        else f"outside the foot (up to {100 * max(bal['cop_beyond_heel_max_m'], bal['cop_beyond_toe_max_m']):.1f} cm)"
+    )
+    held = "held there by the model" if bal["cop_constrained"] else "not constrained (paper variant)"
+    return (
+        f"centre of pressure {where}, heel {100 * foot['heel_x_m']:+.1f} cm to toe {100 * foot['toe_x_m']:+.1f} cm "
+        f"of the ankle, {held}; least vertical floor force {bal['min_vertical_grf_bw']:.2f} BW"
+    )
+
+
 def _summary(result: dict[str, Any]) -> str:
     peaks = result["peaks"]
     solver = result["solver"]
@@ -85,8 +100,10 @@ def _summary(result: dict[str, Any]) -> str:
         f"trunk flexion peak {peaks['trunk_flexion_max_deg']:.1f} deg",
         f"seat-off {pct('seat_off')}, max dorsiflexion {pct('max_dorsiflexion')}, "
         f"end of extension {pct('end_of_extension')}",
-        f"solver {solver['status']}: {solver['iterations_all_starts']} iterations over "
-        f"{len(solver['strategy']['starts'])} starts, chosen {solver['strategy']['chosen_start']}, "
+        _balance_line(result),
+        f"solver {solver['status']}: {solver['iterations']} iterations over "
+        f"{len({b['start'] for b in solver['strategy']['basins']})} starts and their refinements, chosen "
+        f"{solver['strategy']['chosen']['start']} on {solver['strategy']['chosen']['num_nodes']} nodes, "
         f"objective {solver['objective']:.1f}, spread {100 * solver['strategy']['objective_spread']:.1f} %, "
         f"{solver['wall_time_s']:.2f} s",
     ]
