@@ -117,7 +117,7 @@ def main() -> None:
         print("build (in process, no cache):")
         for n, t in build_times(res, args.repeats).items():
             print(f"  {n:>2} solves  {t:.3f} s")
-    redis_proc, redis_url, _ = start_redis()
+    redis_proc, redis_url, *_ = start_redis()
     time.sleep(0.3)
     conn = redis.Redis.from_url(redis_url)
     for r in res:
