@@ -333,11 +333,11 @@ async function drawResultPlot(div, res) {
       shapes.push({ type: "line", xref: "x", yref: "y domain", x0: p, x1: p, y0: 0, y1: 1, line: { dash: d, color: "#666", width: 1 } });
     }
   }
-  const layout = { title: { text: "Joint torques per body mass, both legs (extensor +, ankle plantarflexor +)<br><sup>dotted: seat-off, dashed: max dorsiflexion, dash-dot: end of extension</sup>" },
+  const layout = { title: { text: "Joint torques per kg, both legs (extensor +)<br><sup>dotted: seat-off, dashed: max dorsiflexion, dash-dot: end of extension</sup>" },
     xaxis: { title: { text: "% of movement" }, range: [0, 100] }, yaxis: { title: { text: "N·m/kg" } },
-    template: undefined, margin: { t: 70, r: 10, l: 60, b: 50 }, shapes, legend: { orientation: "h", y: -0.25, font: { size: 14 } },
+    template: undefined, margin: { t: 70, r: 10, l: 60, b: 50 }, shapes, legend: { orientation: "h", y: -0.3, font: { size: 14 } },
     font: { size: 14 },
-    height: 380 };
+    height: 420 };
   const marker = addTimeMarkers(layout);
   await window.Plotly.newPlot(div, data, layout, PLOT_CONFIG);
   return marker;
