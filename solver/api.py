@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 
+from solver.exceptions import SolveFailed
 from solver.scenario import Scenario
 from solver.solution import Solution
 from solver.solve import DEFAULT_TIME_LIMIT_S, ProgressFn, WarmSeed, prepare, solve_raw
@@ -21,7 +22,8 @@ def solve(
     """Solve one scenario with the full robustness strategy; raises solver.exceptions.SolveFailed.
 
     An assisted scenario (a share or a profile) is solved twice: with the device, and without it for the
-    comparison in the result."""
+    comparison in the result; when the person cannot rise without the device (that solve fails), the assisted result
+    stands alone, without the comparison (what a least-assistance search probes)."""
     t0 = time.perf_counter()
     solution = Solution(
         scenario, solve_raw(scenario, progress=progress, time_limit_s=time_limit_s, starts=starts, seed=seed)
@@ -29,5 +31,8 @@ def solve(
     if scenario.assisted:
         plain = scenario.with_changes(assist_knee_pct=0.0, assist_hip_pct=0.0, assist_profile=None)
         remaining = max(time_limit_s - (time.perf_counter() - t0), 1e-3)
-        solution.baseline = Solution(plain, solve_raw(plain, time_limit_s=remaining, starts=starts))
+        try:
+            solution.baseline = Solution(plain, solve_raw(plain, time_limit_s=remaining, starts=starts))
+        except SolveFailed:
+            solution.baseline = None
     return solution

@@ -25,6 +25,7 @@ from solver.body import FLOOR_FRICTION, JOINTS, N_LINKS, SEAT_FRICTION, Body, Fo
 from solver.dynamics import LAYOUT, SEAT_ALPHA_PER_M, SEAT_BETA_NS_M, body_params, continuous_functions
 from solver.problem import ABS_TO_ANAT, ANAT_TO_ABS, U_SCALE_NM, ParameterViews, VariableViews
 from solver.scenario import Scenario
+from solver.strength import measured_bounds
 from solver.version import SOLVER_SETTINGS
 
 DEG = np.pi / 180.0
@@ -268,6 +269,12 @@ def torque_bounds(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
     share = scenario.knee_strength_pct / 100.0
     lower[KNEE] *= share
     upper[KNEE] *= share
+    # A measured extensor torque (solver/strength.py) sets the extension bound; the flexion bound keeps its ratio.
+    for joint, bound_nm in measured_bounds(scenario.measured_strength()).items():
+        i = JOINTS.index(joint)
+        ratio = bound_nm / abs(EXTENSOR_SIGN[i] * (upper[i] if EXTENSOR_SIGN[i] > 0 else lower[i]))
+        lower[i] *= ratio
+        upper[i] *= ratio
     person = 1.0 - assist_shares(scenario)
     return lower / person, upper / person
 

@@ -55,6 +55,7 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
+from solver.strength import STRENGTH_FIELDS, STRENGTH_RANGES
 from solver.version import MODEL_VERSION, SOLVER_SETTINGS
 
 # The paper's subject (Table 1 sums to 67.08 kg; the FE model it was taken from is 1.75 m tall).
@@ -107,6 +108,11 @@ def _fmt(x: float) -> str:
 def _range_text(name: str) -> str:
     lo, hi, unit, _ = RANGES[name]
     return f"{_fmt(lo)} to {_fmt(hi)}" + (f" {unit}" if unit else "")
+
+
+def _strength_range_text(name: str) -> str:
+    lo, hi, unit = STRENGTH_RANGES[name]
+    return f"{_fmt(lo)} to {_fmt(hi)} {unit}"
 
 
 def _shown(v: Any, limit: int = 60) -> str:
@@ -337,6 +343,41 @@ class AssistProfile(BaseModel):
         return {j: p.canonical() for j, p in self.joints().items()}
 
 
+def _strength_number(name: str):
+    """A before-validator for a measured strength field (solver/strength.py): null, or a real JSON number inside
+    STRENGTH_RANGES[name]."""
+    lo, hi, unit = STRENGTH_RANGES[name]
+    allowed = f"{_fmt(lo)} to {_fmt(hi)} {unit}"
+
+    def check(v: Any) -> Any:
+        if v is None:
+            return None
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise ValueError(
+                f"{name} must be a number ({allowed}) or null, got {type(v).__name__} {_shown(v)}"
+            )
+        if not _fits_float(v) or not math.isfinite(v):
+            raise ValueError(f"{name} = {_shown(v)} is not a finite number in the allowed range {allowed}")
+        if not lo <= v <= hi:
+            raise ValueError(f"{name} = {_fmt(v)} is outside the allowed range {allowed}")
+        return float(v)
+
+    return BeforeValidator(check)
+
+
+def _strength_field(name: str, description: str) -> Any:
+    lo, hi, unit = STRENGTH_RANGES[name]
+    return Annotated[
+        float | None,
+        _strength_number(name),
+        Field(
+            None,
+            description=f"{description} ({_fmt(lo)} to {_fmt(hi)} {unit}); null = not measured.",
+            json_schema_extra={"minimum": lo, "maximum": hi, "x-unit": unit},
+        ),
+    ]
+
+
 def _canonical_float(v: float) -> float:
     # + 0.0 turns -0.0 into 0.0: the same number must give the same cache key (and one solve)
     return float(f"{v:.12g}") + 0.0
@@ -480,6 +521,22 @@ class Scenario(BaseModel):
             examples=[{"knee": {"points": [[0, 0], [20, 40], [60, 40], [100, 0]], "limit_Nm": 30}}],
         ),
     ]
+    knee_extensor_torque_Nm: _strength_field(  # type: ignore[valid-type]
+        "knee_extensor_torque_Nm",
+        "Measured peak isometric knee extensor torque, per leg, N m; sets the knee's bound through the "
+        "torque-angle relationship (solver/strength.py) instead of knee_strength_pct",
+    )
+    knee_measured_angle_deg: _strength_field(  # type: ignore[valid-type]
+        "knee_measured_angle_deg", "Knee flexion at which knee_extensor_torque_Nm was measured, deg"
+    )
+    hip_extensor_torque_Nm: _strength_field(  # type: ignore[valid-type]
+        "hip_extensor_torque_Nm",
+        "Measured peak isometric hip extensor torque, per leg, N m; sets the hip's bound through the "
+        "torque-angle relationship (solver/strength.py)",
+    )
+    hip_measured_angle_deg: _strength_field(  # type: ignore[valid-type]
+        "hip_measured_angle_deg", "Hip flexion at which hip_extensor_torque_Nm was measured, deg"
+    )
     label: Annotated[
         str | None,
         BeforeValidator(_label),
@@ -510,6 +567,27 @@ class Scenario(BaseModel):
                         f"leave the {joint} out of assist_profile"
                     )
         return self
+
+    @model_validator(mode="after")
+    def _measured_strength(self) -> Scenario:
+        for joint, (torque, angle) in STRENGTH_FIELDS.items():
+            if (getattr(self, torque) is None) != (getattr(self, angle) is None):
+                given, missing = (torque, angle) if getattr(self, angle) is None else (angle, torque)
+                raise ValueError(
+                    f"{given} = {_fmt(getattr(self, given))} needs {missing}: a measured {joint} strength is a "
+                    f"torque with the angle it was measured at ({missing}: {_strength_range_text(missing)})"
+                )
+        if self.knee_extensor_torque_Nm is not None and self.knee_strength_pct != 100.0:
+            raise ValueError(
+                f"knee_strength_pct = {_fmt(self.knee_strength_pct)} and knee_extensor_torque_Nm = "
+                f"{_fmt(self.knee_extensor_torque_Nm)} both set the knee's strength: give one (knee_strength_pct "
+                "100 with a measured torque)"
+            )
+        return self
+
+    def measured_strength(self) -> dict[str, float | None]:
+        """The measured strength fields (solver/strength.py), None where not measured."""
+        return {name: getattr(self, name) for name in STRENGTH_RANGES}
 
     @property
     def assisted(self) -> bool:
@@ -546,6 +624,10 @@ class Scenario(BaseModel):
         out["model_variant"] = self.model_variant
         if self.assist_profile is not None:
             out["assist_profile"] = self.assist_profile.canonical()
+        # like assist_profile, only when measured: every scenario without a measurement keeps its id
+        for name, v in self.measured_strength().items():
+            if v is not None:
+                out[name] = _canonical_float(v)
         return out
 
     def canonical_json(self) -> str:

@@ -14,6 +14,7 @@ import sys
 from typing import Any
 
 from solver.scenario import DEFAULT_MODEL_VARIANT, MODEL_VARIANTS, RANGES, Scenario
+from solver.strength import STRENGTH_RANGES
 
 # What a null default means, for the help text of the fields whose default is null.
 RANGE_NULL_DEFAULTS = {"shank_angle_deg": "the model variant's own"}
@@ -48,6 +49,14 @@ def _add_scenario_flags(parser: argparse.ArgumentParser) -> None:
         help='a device playing a torque profile, e.g. \'{"knee": {"points": [[0, 0], [20, 40], [60, 40], '
         '[100, 0]], "limit_Nm": 30}}\' (pct of the movement, N m extensor positive; default none)',
     )
+    for name, (lo, hi, unit) in STRENGTH_RANGES.items():
+        parser.add_argument(
+            "--" + name.replace("_", "-"),
+            dest=name,
+            type=float,
+            default=None,
+            help=f"{lo:g} to {hi:g} {unit}",
+        )
     parser.add_argument("--label", default=None, help="a name for the result (at most 80 characters)")
 
 
@@ -126,7 +135,7 @@ def _summary(result: dict[str, Any]) -> str:
 def _cmd_solve(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
-    names = (*RANGES, "model_variant", "assist_profile", "label")
+    names = (*RANGES, *STRENGTH_RANGES, "model_variant", "assist_profile", "label")
     fields = {name: getattr(args, name) for name in names if getattr(args, name) is not None}
     try:
         scenario = Scenario.model_validate(fields)
@@ -149,6 +158,119 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             json.dump(result, fh, allow_nan=False)
         print(f"result written to {args.output}")
     return 0
+
+
+def _capability_summary(out: dict[str, Any]) -> str:
+    from solver.capability import ANSWER_KEYS
+
+    key = ANSWER_KEYS[out["question"]]
+    lines = [
+        f"{out['answer_text']}",
+        f"{key} = {out[key]}  (certain: {out['certain']}, bracket {out['bracket']})",
+    ]
+    if out.get("least_profile_scale") is not None:
+        lines.append(f"least_profile_scale = {out['least_profile_scale']}")
+    for joint, spec in (out.get("actuator") or {}).items():
+        lines.append(
+            f"device at the {joint}: peak {spec['peak_torque_Nm']:.1f} N m, {spec['peak_power_W']:.1f} W, "
+            f"{spec['peak_speed_deg_s']:.0f} deg/s"
+        )
+    if out.get("strength_used_pct"):
+        used = out["strength_used_pct"]
+        lines.append("strength used at the answer: " + ", ".join(f"{j} {v:.0f} %" for j, v in used.items()))
+    ev = out.get("evidence")
+    if ev:
+        lines.append(f"below it: {ev['text']}")
+    lines.append(f"{'value':>8}  verdict")
+    for p in out["probes"]:
+        lines.append(
+            f"{p['value']:>8g}  {p['verdict_text']}  ({p['wall_s']:.1f} s{', warm' if p['warm_started'] else ''})"
+        )
+    lines.append(f"{out['solves']} solves, {out['wall_s']:.1f} s")
+    return "\n".join(lines)
+
+
+def _cmd_capability(args: argparse.Namespace) -> int:
+    from pydantic import ValidationError
+
+    names = (*RANGES, *STRENGTH_RANGES, "model_variant", "assist_profile", "label")
+    fields = {name: getattr(args, name) for name in names if getattr(args, name, None) is not None}
+    try:
+        scenario = Scenario.model_validate(fields)
+    except ValidationError as exc:
+        for err in exc.errors():
+            print(f"error: {err['msg'].removeprefix('Value error, ')}", file=sys.stderr)
+        return 2
+    from solver import capability
+
+    evaluate = capability.solve_in_process(args.probe_time_limit_s)
+
+    def progress(p: dict[str, Any]) -> None:
+        last = p["last_probe"]
+        print(
+            f"probe {p['probes_done']}: {last['value']:g} -> {last['verdict_text']}",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    common = {"evaluate": evaluate, "progress": progress, "max_probes": args.max_probes}
+    if args.question == "lowest-seat":
+        out = capability.lowest_seat(scenario, **common)
+    elif args.question == "least-assistance":
+        out = capability.least_assistance(scenario, joints=args.joints, profile=args.profile, **common)
+    else:
+        out = capability.best_duration(scenario, goal=args.goal, **common)
+    print(_capability_summary(out))
+    if args.output:
+        with open(args.output, "w") as fh:
+            json.dump(out, fh, allow_nan=False)
+        print(f"answer written to {args.output}")
+    return 0
+
+
+def _add_capability_parser(sub: Any) -> None:
+    from solver.capability import (
+        ASSIST_JOINTS,
+        DEFAULT_PROBE_TIME_LIMIT_S,
+        DURATION_GOALS,
+        MAX_PROBES,
+        QUESTION_NAMES,
+    )
+
+    p = sub.add_parser(
+        "capability",
+        help="what can this person do: the lowest seat, the least assistance, the best duration (solved here)",
+        description="Search over solves in this process. The answer is printed and, with --output, written as "
+        "JSON whose top level carries lowest_seat_height_pct, least_assist_pct or best_duration_s.",
+    )
+    p.add_argument("question", choices=list(QUESTION_NAMES), help="the question")
+    _add_scenario_flags(p)
+    p.add_argument(
+        "--joints",
+        choices=list(ASSIST_JOINTS),
+        default="knee",
+        help="least-assistance: where the device helps",
+    )
+    p.add_argument(
+        "--profile",
+        type=_json_object,
+        default=None,
+        metavar="JSON",
+        help="least-assistance: scale this torque profile instead of a share, e.g. "
+        '\'{"knee": {"points": [[0, 0], [50, 40], [100, 0]], "limit_Nm": 200}}\'',
+    )
+    p.add_argument(
+        "--goal", choices=list(DURATION_GOALS), default="least_effort", help="best-duration: what is best"
+    )
+    p.add_argument("--max-probes", type=int, default=MAX_PROBES, help=f"most solves (default {MAX_PROBES})")
+    p.add_argument(
+        "--probe-time-limit-s",
+        type=float,
+        default=DEFAULT_PROBE_TIME_LIMIT_S,
+        help=f"each probe's time limit, s (default {DEFAULT_PROBE_TIME_LIMIT_S:g}); beyond it: not found",
+    )
+    p.add_argument("--output", "-o", default=None, help="write the answer JSON to this file")
+    p.set_defaults(func=_cmd_capability)
 
 
 def _cmd_worker(args: argparse.Namespace) -> int:
@@ -177,6 +299,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_flags(p_solve)
     p_solve.add_argument("--output", "-o", default=None, help="write the result JSON to this file")
     p_solve.set_defaults(func=_cmd_solve)
+
+    _add_capability_parser(sub)
 
     p_serve = sub.add_parser("serve", help="run the whole service here: Redis, workers and the API")
     p_serve.add_argument("--host", default="127.0.0.1", help="address the API listens on (default 127.0.0.1)")
