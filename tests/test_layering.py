@@ -10,7 +10,9 @@ import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-APP_MAY_IMPORT = {"solver", "solver.scenario", "solver.version", "worker", "worker.store", "worker.settings"}
+# solver.capability: the capability questions' names and limits (light: it imports solver.scenario only at import)
+APP_MAY_IMPORT = {"solver", "solver.scenario", "solver.version", "solver.capability", "worker", "worker.store",
+                  "worker.settings"}
 
 
 def _imports(path: Path) -> set[str]:

@@ -35,7 +35,7 @@ from worker.settings import WorkerSettings
 
 log = logging.getLogger("sts.worker")
 
-ALLOWED_FUNCTIONS = frozenset({store.TASK, store.SENSITIVITY_TASK})
+ALLOWED_FUNCTIONS = frozenset({store.TASK, store.SENSITIVITY_TASK, store.CAPABILITY_TASK})
 
 
 class JobRefused(Exception):

@@ -164,3 +164,20 @@ def read_progress(conn: Redis, scenario_id: str) -> dict[str, Any] | None:
 def clear_attempt(conn: Redis, scenario_id: str) -> None:
     """Forget a previous attempt's failure and progress (before a resubmission)."""
     conn.delete(failure_key(scenario_id), progress_key(scenario_id))
+
+
+# Capability questions (issue 16): the API enqueues CAPABILITY_TASK under the question's id; the worker writes the
+# probes so far (progress) and the answer under these keys. Each probe is an ordinary cached solve (result_key).
+CAPABILITY_TASK = "worker.capability.run_capability"
+
+
+def capability_key(capability_id: str) -> str:
+    return f"{PREFIX}:capability:{capability_id}"
+
+
+def capability_progress_key(capability_id: str) -> str:
+    return f"{PREFIX}:capability:{capability_id}:progress"
+
+
+def capability_result_key(capability_id: str) -> str:
+    return f"{PREFIX}:capability:{capability_id}:result"

@@ -2,7 +2,7 @@
 
 from fastapi import APIRouter, Depends
 
-from app.api.routes import compare, health, presets, sensitivity, solve_extras, solves, studies
+from app.api.routes import capabilities, compare, health, presets, sensitivity, solve_extras, solves, studies
 from app.security import require_api_key
 
 api_router = APIRouter(prefix="/api/v1")
@@ -13,5 +13,6 @@ api_router.include_router(presets.router, dependencies=_protected)
 api_router.include_router(solve_extras.router, dependencies=_protected)
 api_router.include_router(studies.router, dependencies=_protected)
 api_router.include_router(sensitivity.router, dependencies=_protected)
+api_router.include_router(capabilities.router, dependencies=_protected)
 # /health stays open: load balancers and compose's healthcheck probe it without a key; it shows no data.
 api_router.include_router(health.router)

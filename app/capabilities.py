@@ -1,0 +1,110 @@
+"""Capability questions: one RQ job per question (store.CAPABILITY_TASK) that runs the search, each probe an
+ordinary cached solve (worker/capability.py). The id is sha256 over the canonical definition, the model version and
+the solver settings, so the same question always gets the same id (and is answered once)."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from typing import Any
+
+from redis import Redis
+from rq import Queue, Retry
+from rq.exceptions import NoSuchJobError
+from rq.job import Job, JobStatus
+from rq.serializers import JSONSerializer
+
+from app.capability_schemas import CapabilityCreate
+from app.config import Settings
+from app.security import admit
+from solver.capability import DEFAULT_PROBE_TIME_LIMIT_S
+from solver.version import MODEL_VERSION, SOLVER_SETTINGS
+from worker import store
+
+API_PREFIX = "/api/v1"
+_FAILED = (JobStatus.FAILED, JobStatus.STOPPED, JobStatus.CANCELED)
+
+
+def capability_id(definition: dict[str, Any]) -> str:
+    payload = json.dumps(
+        {"capability": definition, "model_version": MODEL_VERSION, "solver": SOLVER_SETTINGS},
+        sort_keys=True,
+        separators=(",", ":"),
+    )
+    return hashlib.sha256(payload.encode()).hexdigest()
+
+
+def links(cid: str) -> dict[str, str]:
+    return {"self": f"{API_PREFIX}/capabilities/{cid}"}
+
+
+def probe_time_limit_s(settings: Settings) -> float:
+    return min(settings.solver_time_limit_s, DEFAULT_PROBE_TIME_LIMIT_S)
+
+
+def _job(conn: Redis, cid: str) -> Job | None:
+    try:
+        return Job.fetch(cid, connection=conn, serializer=JSONSerializer)
+    except NoSuchJobError:
+        return None
+
+
+def state(conn: Redis, cid: str) -> dict[str, Any] | None:
+    raw_def = conn.get(store.capability_key(cid))
+    if raw_def is None:
+        return None
+    definition = json.loads(raw_def)
+    body: dict[str, Any] = {"id": cid, "question": definition["question"], "links": links(cid)}
+    raw_progress = conn.get(store.capability_progress_key(cid))
+    body["progress"] = json.loads(raw_progress) if raw_progress else None
+    raw = conn.get(store.capability_result_key(cid))
+    if raw is not None:
+        body.update(status="finished", result=json.loads(raw))
+        return body
+    job = _job(conn, cid)
+    if job is None:
+        body.update(
+            status="failed", error={"kind": "lost", "message": "the question's job is gone; post it again"}
+        )
+        return body
+    status = job.get_status(refresh=False)
+    if status in _FAILED:
+        body.update(status="failed", error={"kind": "worker_error", "message": f"the search job {status}"})
+    elif status == JobStatus.STARTED:
+        body["status"] = "started"
+    elif status == JobStatus.FINISHED:
+        body.update(status="failed", error={"kind": "worker_error", "message": "the job stored no answer"})
+    else:
+        body["status"] = "queued"
+    return body
+
+
+def submit(conn: Redis, body: CapabilityCreate, settings: Settings, client: str) -> dict[str, Any]:
+    """Store the definition and enqueue the search, unless it is answered, queued or running."""
+    definition = body.definition()
+    cid = capability_id(definition)
+    conn.set(store.capability_key(cid), json.dumps(definition), ex=settings.result_ttl_s or None)
+    current = state(conn, cid)
+    assert current is not None
+    if current["status"] in ("finished", "queued", "started"):
+        return current
+    admit(conn, client, settings, [cid])
+    job = _job(conn, cid)
+    if job is not None:
+        job.delete()
+    conn.delete(store.capability_progress_key(cid))
+    limit = probe_time_limit_s(settings)
+    Queue(settings.queue_name, connection=conn, serializer=JSONSerializer).enqueue_call(
+        store.CAPABILITY_TASK,
+        kwargs={"capability_id": cid, "definition": definition, "probe_time_limit_s": limit},
+        # every probe may use its whole limit, and its twin's (an assisted probe also solves the unassisted one)
+        timeout=int(body.max_probes * 2 * limit + settings.job_timeout_s),
+        result_ttl=settings.job_result_ttl_s,
+        failure_ttl=settings.job_failure_ttl_s,
+        retry=Retry(max=settings.job_retries) if settings.job_retries > 0 else None,
+        description=f"capability {definition['question']} {cid[:12]}",
+        job_id=cid,
+    )
+    out = state(conn, cid)
+    assert out is not None
+    return out

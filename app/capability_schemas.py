@@ -1,0 +1,99 @@
+"""Schemas of the capability questions (POST /capabilities: ...Create sent, ...Public answered)."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from app.schemas import ScenarioCreate
+from solver.capability import ANSWER_KEYS, ASSIST_JOINTS, DURATION_GOALS, MAX_PROBES, QUESTIONS, VERDICTS
+from solver.scenario import AssistProfile
+
+Question = Literal["lowest_seat", "least_assistance", "best_duration"]
+Joints = Literal["knee", "hip", "both"]
+Goal = Literal["least_effort", "fastest"]
+CapabilityStatus = Literal["queued", "started", "finished", "failed"]
+assert set(Question.__args__) == set(QUESTIONS)  # type: ignore[attr-defined]
+assert set(Joints.__args__) == set(ASSIST_JOINTS)  # type: ignore[attr-defined]
+assert set(Goal.__args__) == set(DURATION_GOALS)  # type: ignore[attr-defined]
+
+
+def _default_base() -> ScenarioCreate:
+    return ScenarioCreate.model_validate({})
+
+
+class CapabilityCreate(BaseModel):
+    """A question about a person (the base scenario): the lowest seat they can rise from, the least assistance that
+    lets them rise, or the best duration."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    question: Question = Field(
+        description="lowest_seat: the lowest seat_height_pct (to 1 %) from which a rise is feasible; "
+        "least_assistance: the smallest share at `joints` (to 1 point), or with `profile` the smallest scale of "
+        "that torque profile (to 0.01), that makes it feasible; best_duration: the duration_s with the least "
+        "effort (goal least_effort) or the fastest feasible rise (goal fastest), to 0.05 s."
+    )
+    base: ScenarioCreate = Field(
+        default_factory=_default_base,
+        description="The person and the chair; the searched field is overridden (its value here is ignored).",
+    )
+    joints: Joints = Field("knee", description="least_assistance: where a constant-share device helps.")
+    profile: AssistProfile | None = Field(
+        None,
+        description="least_assistance: a torque profile to scale instead of a share "
+        '({"knee": {"points": [[pct, torque_Nm], ...], "limit_Nm": L}}; as a scenario\'s assist_profile).',
+    )
+    goal: Goal = Field("least_effort", description="best_duration: least_effort or fastest.")
+    max_probes: int = Field(
+        MAX_PROBES, ge=3, le=MAX_PROBES, description="The most solves the search may make."
+    )
+
+    @model_validator(mode="after")
+    def _profile_only_for_assistance(self) -> CapabilityCreate:
+        if self.profile is not None and self.question != "least_assistance":
+            raise ValueError(f"profile is for question least_assistance only, not {self.question}")
+        if self.profile is not None and not self.profile.joints():
+            raise ValueError("profile names no joint; give a knee or hip profile, or leave profile out")
+        return self
+
+    def definition(self) -> dict[str, Any]:
+        """The canonical definition: what the id is computed over and what the worker is sent."""
+        out: dict[str, Any] = {
+            "question": self.question,
+            "base": self.base.canonical(),
+            "max_probes": self.max_probes,
+        }
+        if self.question == "least_assistance":
+            out["joints"] = self.joints
+            out["profile"] = self.profile.canonical() if self.profile is not None else None
+        if self.question == "best_duration":
+            out["goal"] = self.goal
+        return out
+
+
+class CapabilityProgress(BaseModel):
+    probes_done: int
+    probes_max: int
+    probes: list[dict[str, Any]]
+
+
+class CapabilityPublic(BaseModel):
+    """A question's state; `result` when finished carries the answer at its top level (lowest_seat_height_pct,
+    least_assist_pct or best_duration_s), the bracket, every probe with its verdict, and the evidence."""
+
+    id: str
+    status: CapabilityStatus
+    question: Question
+    progress: CapabilityProgress | None = None
+    result: dict[str, Any] | None = None
+    error: dict[str, Any] | None = None
+    links: dict[str, str]
+    verdicts: dict[str, str] = Field(default_factory=lambda: dict(VERDICTS))
+    answer_key: str = ""
+
+    @model_validator(mode="after")
+    def _key(self) -> CapabilityPublic:
+        self.answer_key = ANSWER_KEYS[self.question]
+        return self

@@ -1,0 +1,123 @@
+"""The RQ task of a capability question (solver/capability.py): the whole search runs in one job, and each probe is
+an ordinary cached solve of the service: a result already under the probe's scenario id is read (no solve), a new
+probe's result, optimum and failure are stored as `worker.tasks.run_solve` stores them, so POST /solves of the same
+scenario is a cache hit. A warm-started probe is stored under `store.seeded_solve_id(scenario id, seed id)`, never
+under the plain id (which means the fresh solve). Enqueued by the API by its dotted name (store.CAPABILITY_TASK)
+with JSON arguments only.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from dataclasses import asdict
+from typing import Any
+
+from rq import get_current_job
+
+from solver import capability
+from solver.capability import Outcome, verdict_of
+from solver.scenario import Scenario
+from worker import store
+from worker.settings import WorkerSettings
+
+log = logging.getLogger(__name__)
+
+
+def cached_evaluate(conn: Any, settings: WorkerSettings, time_limit_s: float) -> capability.Evaluate:
+    """Probes through the service's cache; the seed handed on is (the solve id it is stored under, WarmSeed)."""
+    import time
+
+    from solver.api import WarmSeed, solve
+    from solver.exceptions import SolveFailed
+
+    def evaluate(scenario: Scenario, seed: Any) -> Outcome:
+        t0 = time.perf_counter()
+        sid = scenario.scenario_id()
+        seed_id, warm = seed if seed is not None else (None, None)
+        ids = [sid] if seed_id is None else [sid, store.seeded_solve_id(sid, seed_id)]
+        for known in ids:
+            raw = store.read_result_raw(conn, known)
+            if raw is not None:
+                stored = store.read_seed(conn, known)
+                return Outcome(
+                    "can_rise",
+                    known,
+                    result=json.loads(raw),
+                    seed=(known, WarmSeed(**stored)) if stored else None,
+                    wall_s=time.perf_counter() - t0,
+                    cached=True,
+                )
+        failure = store.read_failure(conn, ids[-1])
+        if failure is not None:
+            return Outcome(verdict_of(str(failure.get("kind"))), ids[-1], failure=failure, cached=True)
+        target = ids[-1]
+        try:
+            solution = solve(scenario, time_limit_s=time_limit_s, seed=warm)
+        except SolveFailed as exc:
+            store.write_failure(conn, target, exc.as_dict(), settings.failure_ttl_s)
+            return Outcome(
+                verdict_of(exc.kind), target, failure=exc.as_dict(), wall_s=time.perf_counter() - t0
+            )
+        result = solution.to_dict()
+        result["solve_id"] = target
+        result.pop("label", None)
+        if seed_id is not None:
+            result["warm_start"] = {"seed_id": seed_id, "used": True, "reason": None}
+        optimum = WarmSeed.of(solution.raw)
+        store.write_seed(conn, target, store.dumps(asdict(optimum)), settings.result_ttl_s)
+        store.write_result(conn, target, store.dumps(result), settings.result_ttl_s)
+        return Outcome(
+            "can_rise", target, result=result, seed=(target, optimum), wall_s=time.perf_counter() - t0
+        )
+
+    return evaluate
+
+
+def answer(
+    definition: dict[str, Any], evaluate: capability.Evaluate, progress: capability.ProgressFn | None
+) -> dict[str, Any]:
+    """Run the question `definition` ({question, base, joints, profile, goal, max_probes}) with `evaluate`."""
+    base = Scenario.model_validate({k: v for k, v in definition["base"].items() if k != "label"})
+    common: dict[str, Any] = {
+        "evaluate": evaluate,
+        "progress": progress,
+        "max_probes": definition["max_probes"],
+    }
+    question = definition["question"]
+    if question == "lowest_seat":
+        return capability.lowest_seat(base, **common)
+    if question == "least_assistance":
+        return capability.least_assistance(
+            base, joints=definition.get("joints") or "knee", profile=definition.get("profile"), **common
+        )
+    return capability.best_duration(base, goal=definition.get("goal") or "least_effort", **common)
+
+
+def run_capability(
+    capability_id: str, definition: dict[str, Any], probe_time_limit_s: float | None = None
+) -> dict[str, Any]:
+    """The job: answer the question, writing the probes so far to the progress key and the answer at the end."""
+    settings = WorkerSettings()
+    job = get_current_job()
+    if job is None:
+        from redis import Redis
+
+        conn = Redis.from_url(settings.redis_url)
+    else:
+        conn = job.connection
+    limit = settings.solver_time_limit_s
+    if probe_time_limit_s is not None:
+        limit = min(limit, float(probe_time_limit_s))
+    probes: list[dict[str, Any]] = []
+
+    def progress(report: dict[str, Any]) -> None:
+        probes.append(report["last_probe"])
+        body = {"probes_done": report["probes_done"], "probes_max": report["probes_max"], "probes": probes}
+        conn.set(store.capability_progress_key(capability_id), store.dumps(body), ex=settings.progress_ttl_s)
+
+    out = answer(definition, cached_evaluate(conn, settings, limit), progress)
+    out["id"] = capability_id
+    ttl = settings.result_ttl_s or None
+    conn.set(store.capability_result_key(capability_id), store.dumps(out), ex=ttl)
+    return {"id": capability_id, "solves": out["solves"]}
