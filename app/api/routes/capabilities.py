@@ -10,7 +10,7 @@ from fastapi.responses import JSONResponse
 from starlette.responses import Response
 
 from app import capabilities
-from app.api.responses import INVALID, RATE_LIMITED, RETRY_AFTER, TOO_LARGE, UNAVAILABLE
+from app.api.responses import INVALID, RATE_LIMITED, RETRY_AFTER, TOO_LARGE, UNAVAILABLE, problem
 from app.capability_schemas import CapabilityCreate, CapabilityPublic
 from app.deps import ClientDep, RedisDep, SettingsDep
 from app.errors import Problem
@@ -19,6 +19,15 @@ router = APIRouter(prefix="/capabilities", tags=["capabilities"])
 CapabilityIdPath = Annotated[
     str, Path(description="the question's id (sha256 of its definition, 64 hex digits)")
 ]
+NOT_FOUND = problem(
+    "No capability question with this id",
+    example={
+        "type": "https://sts-optimizer.example/problems/not-found",
+        "title": "Unknown capability question",
+        "status": 404,
+        "detail": "no question with id 0000",
+    },
+)
 _EXAMPLES: dict[str, Any] = {
     "lowest_seat": {
         "summary": "the lowest seat a weak person can rise from",
@@ -87,7 +96,7 @@ def create_capability(
     "/{capability_id}",
     response_model=CapabilityPublic,
     summary="A capability question's status, probes so far and answer",
-    responses={404: {"description": "No question with this id"}, 503: UNAVAILABLE},
+    responses={404: NOT_FOUND, 503: UNAVAILABLE},
 )
 def read_capability(capability_id: CapabilityIdPath, conn: RedisDep, settings: SettingsDep) -> Response:
     body = capabilities.state(conn, capability_id)
