@@ -29,4 +29,8 @@ def test_the_worker_uses_the_allowlist_and_the_short_grace() -> None:
     assert w.heartbeat_grace_s == s.heartbeat_grace_s
     job = Job.create(store.TASK, kwargs={"scenario": {}}, connection=Redis(), timeout=900)
     assert w.get_heartbeat_ttl(job) == s.job_monitoring_interval_s + s.heartbeat_grace_s  # RQ's own: + 60
-    assert ALLOWED_FUNCTIONS == {"worker.tasks.run_solve", "worker.sensitivity.run_sensitivity"}
+    assert ALLOWED_FUNCTIONS == {
+        "worker.tasks.run_solve",
+        "worker.sensitivity.run_sensitivity",
+        "worker.capability.run_capability",
+    }
