@@ -94,14 +94,14 @@ def main(argv: list[str] | None = None) -> int:
         ("random", f) for f in random_scenarios(args.random, args.seed)
     ]
     solve(Scenario())  # build and load the solvers first
-    beaten, failed, rows = 0, 0, []
+    beaten, failed, rows, cpu = 0, 0, [], 0.0
     print(
         "| set | scenario | reported J | reported seat-off % | scan best J | by hold | scan - reported | time s |"
     )
     print("|---|---|---|---|---|---|---|---|")
     for kind, fields in cases:
         sc = Scenario(**fields)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
             result = solve(sc).to_dict()
         except SolveFailed as exc:
@@ -109,6 +109,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"| {kind} | {fields} | failed: {exc.kind} | | | | | |", flush=True)
             continue
         wall = time.perf_counter() - t0
+        cpu += time.process_time() - c0
         reported = result["solver"]["objective"]
         best, name, _ = scan(sc, holds)
         gap = (best - reported) / reported
@@ -124,7 +125,8 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"The scan of {len(holds)} holds found a J lower than the reported one by more than {100 * WORSE_BY:g} % in "
         f"{beaten} of {len(rows)} solved scenarios (target: never); {failed} reported solves failed. "
-        f"Median gap {100 * float(np.median(rows)):+.2f} %, lowest {100 * min(rows):+.2f} %."
+        f"Median gap {100 * float(np.median(rows)):+.2f} %, lowest {100 * min(rows):+.2f} %. "
+        f"The strategy's solves took {cpu:.1f} CPU s in all ({', '.join(guess.STARTS)})."
     )
     return 0
 
