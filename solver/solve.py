@@ -511,8 +511,8 @@ def _multistart(
     stage_index = 0
 
     stage_iterations = 0
-    # the lowest first-stage objective a cold start has converged to so far: a later cold start whose iterate is
-    # feasible and clearly above it is heading for a worse basin and is dropped there
+    # the lowest first-stage objective a cold start has converged to so far: a later cold start still clearly above
+    # it after DROP_AFTER iterations is heading for a worse basin (or nowhere) and is dropped there
     bar: float | None = None
     watching = False  # true while a cold start's first stage runs
     dropped = False
@@ -521,7 +521,6 @@ def _multistart(
         nonlocal iterations, stage_iterations, dropped
         iterations += 1
         stage_iterations += 1
-        violation = _violation(prepared, g, lbg, ubg)
         if (
             watching
             and bar is not None
@@ -534,7 +533,7 @@ def _multistart(
                 {
                     "iteration": iterations,
                     "objective": f,
-                    "constraint_violation": violation,
+                    "constraint_violation": _violation(prepared, g, lbg, ubg),
                     "elapsed_s": time.perf_counter() - t_start,
                     "stage": stage_index + 1,
                     "stages": stage_total,
