@@ -16,6 +16,7 @@ Two guards on top of RQ's Worker:
 from __future__ import annotations
 
 import logging
+import os
 import signal
 import threading
 import time
@@ -240,6 +241,10 @@ def run_worker(
 ) -> int:
     settings = settings or WorkerSettings()
     logging.basicConfig(level=logging.INFO, format="%(asctime)s worker %(process)d %(message)s")
+    if settings.niceness:
+        os.nice(
+            settings.niceness
+        )  # batch work yields to the API on a shared machine; forked work horses inherit it
     if prepare:
         spent = prepare_solver(settings)
         log.info("prepared num_nodes=%d in %.1f s", settings.prepare_num_nodes, spent)

@@ -49,5 +49,8 @@ class WorkerSettings(BaseSettings):
     # Redis memory (sts serve's private Redis): maxmemory with volatile-lru, so only keys with a TTL (results,
     # seeds, labels, progress) are evicted, never the queue or a queued job; "0" = no limit.
     redis_maxmemory: str = "1gb"
+    # Solves are batch work: a worker (and the work horses it forks) runs at this nice level, so that the API on the
+    # same machine answers cache hits and health checks first (Linux nice, 0-19; 0 = no change).
+    niceness: int = Field(10, ge=0, le=19)
     prepare_num_nodes: int = 100  # the default scenario's node count, built (and compiled) at start
     warmup_solve: bool = True  # and solved once, unstored, so that forked work horses start warm

@@ -34,3 +34,16 @@ def test_the_worker_uses_the_allowlist_and_the_short_grace() -> None:
         "worker.sensitivity.run_sensitivity",
         "worker.capability.run_capability",
     }
+
+
+def test_workers_yield_the_cpu_to_the_api(procs) -> None:
+    """A worker runs at STS_NICENESS (10 by default): solves are batch work, cache hits and /health come first."""
+    import os
+
+    import redis as redis_lib
+    from rq import Worker
+
+    r = procs.redis()
+    procs.worker(r.url, prepare_nodes=None)
+    pids = [w.pid for w in Worker.all(connection=redis_lib.Redis.from_url(r.url))]
+    assert pids and all(os.getpriority(os.PRIO_PROCESS, pid) == os.getpriority(os.PRIO_PROCESS, 0) + 10 for pid in pids)
