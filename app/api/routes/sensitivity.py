@@ -8,7 +8,7 @@ import json
 from typing import Annotated, Any, Literal, get_args
 
 import plotly.graph_objects as go
-from fastapi import APIRouter, Query
+from fastapi import APIRouter, Depends, Query
 from fastapi.responses import JSONResponse
 from rq.exceptions import DuplicateJobError, NoSuchJobError
 from rq.job import Job, JobStatus
@@ -18,6 +18,7 @@ from app import solves
 from app.api.responses import NOT_FINISHED, NOT_FOUND, RATE_LIMITED, UNAVAILABLE
 from app.deps import ClientDep, RedisDep, SettingsDep, SolveIdPath
 from app.errors import Problem
+from app.limits import figure_slot
 from app.names import friendly
 from app.security import admit
 from worker import store
@@ -184,6 +185,7 @@ def post_sensitivity(
     "/{sid}/sensitivity",
     summary="The sensitivities of a solve, with a ranked bar chart for one output",
     responses={404: NOT_FOUND, 503: UNAVAILABLE},
+    dependencies=[Depends(figure_slot)],  # the bar chart is built here (app/limits.py)
 )
 def get_sensitivity(
     sid: SolveIdPath,
