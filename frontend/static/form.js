@@ -5,6 +5,7 @@ import {
   addToCompare, API, apiJson, apiKey, clearCompare, color, compareUrl, COMPARE_MAX, displayLabel, el, escapeHtml, fmt,
   fmtG, getCompareSet, JOINT_NAMES, loadFields, PHASE_NAMES, problemText, removeFromCompare,
 } from "./common.js";
+import { mountCapabilityPanel } from "./capability.js";
 import { FieldGroups, loadNames } from "./fields.js";
 import { renderPlainSummary } from "./summary.js";
 import { StickFigure, TimeControl } from "./stick.js";
@@ -386,6 +387,7 @@ async function main() {
   GROUPS_UI = new FieldGroups($("field-groups"), table, { prefix: "f" });
   $("scenario-form").addEventListener("submit", submit);
   $("reset").addEventListener("click", () => fill({}));
+  mountCapabilityPanel($("capability"), collect);
   document.body.dataset.ready = "form";
   await buildPresets();
   document.body.dataset.presets = "ready";
