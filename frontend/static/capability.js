@@ -54,7 +54,7 @@ export function mountCapabilityPanel(root, collect) {
   root.replaceChildren(
     el("h2", { id: "cap-h" }, "What can this person do?"),
     el("p", { class: "hint" }, "For the scenario in the form: a search over solves (each probe an ordinary solve)."),
-    el("div", { class: "actions" }, select, el("label", {}, "device at ", joints), ask),
+    el("div", { class: "actions" }, el("label", {}, "Question ", select), el("label", {}, "device at ", joints), ask),
     status, words, plot);
   let timer = null;
   ask.addEventListener("click", async () => {
