@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from app.schemas import ScenarioCreate
 from solver.capability import ANSWER_KEYS, ASSIST_JOINTS, DURATION_GOALS, MAX_PROBES, QUESTIONS, VERDICTS
@@ -13,6 +13,7 @@ from solver.scenario import AssistProfile
 Question = Literal["lowest_seat", "least_assistance", "best_duration"]
 Joints = Literal["knee", "hip", "both"]
 Goal = Literal["least_effort", "fastest"]
+MIN_PROBES = 3  # the low end, the high end and one halving
 CapabilityStatus = Literal["queued", "started", "finished", "failed"]
 assert set(Question.__args__) == set(QUESTIONS)  # type: ignore[attr-defined]
 assert set(Joints.__args__) == set(ASSIST_JOINTS)  # type: ignore[attr-defined]
@@ -49,6 +50,15 @@ class CapabilityCreate(BaseModel):
     max_probes: int = Field(
         MAX_PROBES, ge=3, le=MAX_PROBES, description="The most solves the search may make."
     )
+
+    @field_validator("max_probes", mode="before")
+    @classmethod
+    def _probes_in_range(cls, v: Any) -> Any:
+        if isinstance(v, bool) or not isinstance(v, int) or not MIN_PROBES <= v <= MAX_PROBES:
+            raise ValueError(
+                f"max_probes = {v!r} is outside the allowed range {MIN_PROBES} to {MAX_PROBES} (a whole number)"
+            )
+        return v
 
     @model_validator(mode="after")
     def _profile_only_for_assistance(self) -> CapabilityCreate:

@@ -64,7 +64,10 @@ def test_least_assistance_through_the_service_reads_cached_probes(cclient: httpx
             },
             "knee_extensor_torque_Nm = 500 is outside the allowed range 10 to 350 N m",
         ),
-        ({"question": "lowest_seat", "max_probes": 50}, "max_probes"),
+        (
+            {"question": "lowest_seat", "max_probes": 50},
+            "max_probes = 50 is outside the allowed range 3 to 20",
+        ),
         ({"question": "least_assistance", "joints": "ankle"}, "joints"),
         (
             {"question": "lowest_seat", "profile": {"knee": {"points": [[0, 0], [100, 10]], "limit_Nm": 20}}},
