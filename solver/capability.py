@@ -494,7 +494,15 @@ def best_duration(
         return base.with_changes(duration_s=v)
 
     if goal == "fastest":
-        grid = _grid(lo, hi, DURATION_STEP_S)
+        # The base's own duration first: when it can rise, the fastest lies at or below it (a long rise is not
+        # always feasible when a shorter one is: the bisection's high end must be a duration that can rise).
+        top = hi
+        try:
+            if search.run(base.duration_s, base, role="base").verdict == "can_rise":
+                top = base.duration_s
+        except _OutOfProbes:
+            pass
+        grid = _grid(lo, top, DURATION_STEP_S)
         found = _smallest_feasible(search, grid, make, warm=True)
         answer = found["answer"]
         text = (

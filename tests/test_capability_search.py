@@ -188,3 +188,18 @@ def test_evidence_reports_the_blocking_bound_and_by_how_much():
     )
     assert block["exceeds_pct"] == pytest.approx(50.0)
     assert "knee extensor bound blocks" in out["text"]
+
+
+def test_fastest_duration_searches_below_the_base_when_the_base_can_rise():
+    # feasible only between 1.2 and 2.5 s: the long end cannot rise, the base (1.8 s) can
+    def ev(scenario, seed):
+        ok = 1.2 <= scenario.duration_s <= 2.5
+        sid = scenario.scenario_id()
+        if ok:
+            return Outcome("can_rise", sid, result=_result(scenario), seed=object())
+        return Outcome("proved_infeasible", sid, failure={"kind": "infeasible"})
+
+    out = capability.best_duration(Scenario(num_nodes=30, duration_s=1.8), goal="fastest", evaluate=ev)
+    assert out["best_duration_s"] == pytest.approx(1.2)
+    assert out["probes"][0]["role"] == "base" and out["probes"][0]["value"] == 1.8
+    assert all(p["value"] <= 1.8 for p in out["probes"])
