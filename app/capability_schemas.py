@@ -43,7 +43,7 @@ class CapabilityCreate(BaseModel):
     joints: Joints = Field("knee", description="least_assistance: where a constant-share device helps.")
     profile: AssistProfile | None = Field(
         None,
-        description="least_assistance: a torque profile to scale instead of a share "
+        description="least_assistance (ignored by the other questions): a torque profile to scale instead of a share "
         '({"knee": {"points": [[pct, torque_Nm], ...], "limit_Nm": L}}; as a scenario\'s assist_profile).',
     )
     goal: Goal = Field("least_effort", description="best_duration: least_effort or fastest.")
@@ -54,19 +54,13 @@ class CapabilityCreate(BaseModel):
     @field_validator("max_probes", mode="before")
     @classmethod
     def _probes_in_range(cls, v: Any) -> Any:
+        if isinstance(v, float) and v.is_integer():
+            v = int(v)  # JSON Schema's integer: 14.0 is 14
         if isinstance(v, bool) or not isinstance(v, int) or not MIN_PROBES <= v <= MAX_PROBES:
             raise ValueError(
                 f"max_probes = {v!r} is outside the allowed range {MIN_PROBES} to {MAX_PROBES} (a whole number)"
             )
         return v
-
-    @model_validator(mode="after")
-    def _profile_only_for_assistance(self) -> CapabilityCreate:
-        if self.profile is not None and self.question != "least_assistance":
-            raise ValueError(f"profile is for question least_assistance only, not {self.question}")
-        if self.profile is not None and not self.profile.joints():
-            raise ValueError("profile names no joint; give a knee or hip profile, or leave profile out")
-        return self
 
     def definition(self) -> dict[str, Any]:
         """The canonical definition: what the id is computed over and what the worker is sent."""
@@ -77,7 +71,9 @@ class CapabilityCreate(BaseModel):
         }
         if self.question == "least_assistance":
             out["joints"] = self.joints
-            out["profile"] = self.profile.canonical() if self.profile is not None else None
+            # a profile naming no joint is no profile (as a scenario's assist_profile)
+            joints = self.profile.canonical() if self.profile is not None else {}
+            out["profile"] = joints or None
         if self.question == "best_duration":
             out["goal"] = self.goal
         return out

@@ -69,10 +69,6 @@ def test_least_assistance_through_the_service_reads_cached_probes(cclient: httpx
             "max_probes = 50 is outside the allowed range 3 to 20",
         ),
         ({"question": "least_assistance", "joints": "ankle"}, "joints"),
-        (
-            {"question": "lowest_seat", "profile": {"knee": {"points": [[0, 0], [100, 10]], "limit_Nm": 20}}},
-            "profile is for question least_assistance only",
-        ),
     ],
 )
 def test_refused_at_the_edge_with_the_field(cclient: httpx.Client, body: dict, words: str):

@@ -17,6 +17,13 @@ from app.study_schemas import STUDY_MAX_POINTS
 from solver.scenario import RANGES
 
 SOLVES = "POST /api/v1/solves"
+CAPABILITIES = "POST /api/v1/capabilities"
+# A measured strength is a torque with its angle (solver/strength.py); a measured knee torque replaces
+# knee_strength_pct (which then stays 100).
+STRENGTH_PAIRS = (
+    ("knee_extensor_torque_Nm", "knee_measured_angle_deg"),
+    ("hip_extensor_torque_Nm", "hip_measured_angle_deg"),
+)
 STUDIES = "POST /api/v1/studies"
 JOINTS = ("knee", "hip")
 
@@ -33,6 +40,8 @@ def _rising(points: list[Any]) -> list[Any]:
 def map_case(ctx: Any, case: Any) -> Any:
     if ctx.operation is not None and ctx.operation.label == STUDIES:
         return _study_case(case)
+    if ctx.operation is not None and ctx.operation.label == CAPABILITIES:
+        return _capability_case(case)
     if ctx.operation is None or ctx.operation.label != SOLVES:
         return case
     meta = case.meta
@@ -43,8 +52,36 @@ def map_case(ctx: Any, case: Any) -> Any:
     return case
 
 
+def _capability_case(case: Any) -> Any:
+    """A question's rules the schema cannot state: a profile only for least_assistance, naming a joint, with
+    rising pct; the base a valid scenario. Positive cases are made to obey them; negative cases are left as drawn."""
+    meta, body = case.meta, case.body
+    if meta is None or not meta.generation.mode.is_positive or not isinstance(body, dict):
+        return case
+    if isinstance(body.get("base"), dict):
+        _scenario_rules(body["base"])
+    profile = body.get("profile")
+    if isinstance(profile, dict):
+        if body.get("question") != "least_assistance" or not any(
+            isinstance(profile.get(j), dict) for j in JOINTS
+        ):
+            body["profile"] = None
+        else:
+            for joint in JOINTS:
+                own = profile.get(joint)
+                if isinstance(own, dict) and isinstance(own.get("points"), list) and len(own["points"]) >= 2:
+                    own["points"] = _rising(own["points"])
+    return case
+
+
 def _scenario_rules(body: dict[str, Any]) -> None:
-    """Rising pct in each profile, and a share or a profile per joint, not both (in place)."""
+    """Rising pct in each profile, a share or a profile per joint, not both, and a measured strength's torque
+    with its angle (in place)."""
+    for torque, angle in STRENGTH_PAIRS:
+        if (body.get(torque) is None) != (body.get(angle) is None):
+            body[torque] = body[angle] = None
+    if body.get("knee_extensor_torque_Nm") is not None:
+        body["knee_strength_pct"] = 100.0
     profile = body.get("assist_profile")
     if not isinstance(profile, dict):
         return
