@@ -118,9 +118,10 @@ def test_an_impossible_scenario_fails_cleanly_with_its_reason_and_is_not_retried
 def test_a_solve_cannot_hold_a_worker_past_its_time_limit(procs: Procs) -> None:
     r = procs.redis()
     procs.worker(r.url, prepare_nodes=None)
-    limit = 3.0  # far below the 400-node solve, above the 20-node one (0.5-0.8 s idle, model 2.0) on a busy machine
+    # The API sends its limit with each job. 0.5 s: a 400-node solve takes at least 1.3 s (model 2.0, idle machine)
+    limit = 0.5
     with httpx.Client(base_url=procs.api(r.url, STS_SOLVER_TIME_LIMIT_S=str(limit)), timeout=10) as client:
-        # ~8 s unlimited at 400 nodes; build the NLP once first so that the timing below is the solve's own
+        # build (compile) the 400-node NLP once first, so that the timing below is the solve's own
         sid = client.post("/api/v1/solves", json={"num_nodes": 400, "duration_s": 2.6}).json()["id"]
         poll_until_done(client, sid, 180)
         sid = client.post("/api/v1/solves", json={"num_nodes": 400, "duration_s": 2.7}).json()["id"]
@@ -131,5 +132,7 @@ def test_a_solve_cannot_hold_a_worker_past_its_time_limit(procs: Procs) -> None:
         assert body["error"]["kind"] == "timed_out"
         assert body["error"]["solver_status"] == "User_Requested_Stop"
         assert took < limit + 5, f"the worker was held {took:.1f} s with a {limit} s limit"
+    # the worker is free again: a job from an API with the default limit solves on it
+    with httpx.Client(base_url=procs.api(r.url), timeout=10) as client:
         ok = client.post("/api/v1/solves", json={"num_nodes": 20}).json()["id"]
         assert poll_until_done(client, ok, 120)["status"] == "finished"
