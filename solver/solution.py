@@ -90,11 +90,19 @@ def _seat_off_finder(scenario: Scenario, p: np.ndarray):  # type: ignore[no-unty
         q = absolute(r)
         mids = [f["seat_force"](0.5 * (q[k] + q[k + 1]), (q[k + 1] - q[k]) / h, p) for k in range(n)]
         fy = np.array([float(m[1]) for m in mids])
-        node = 0.5 * (fy[1:] + fy[:-1])
-        below = np.nonzero(node < SEAT_OFF_SHARE_OF_BW * weight)[0]
-        return float(100.0 * (below[0] + 1) / n) if below.size else None
+        # at the nodes as Solution.seat: inner nodes the mean of their intervals', the standing end at rest (off)
+        node = np.concatenate([[np.inf], 0.5 * (fy[1:] + fy[:-1]), [0.0]])
+        k = seat_off_node(node, weight)
+        return None if k is None else float(100.0 * k / n)
 
     return find
+
+
+def seat_off_node(seat_fy: np.ndarray, weight_N: float) -> int | None:
+    """Seat-off (model.md): the first node after the start whose seat force is below SEAT_OFF_SHARE_OF_BW."""
+    below = np.nonzero(seat_fy < SEAT_OFF_SHARE_OF_BW * weight_N)[0]
+    below = below[below > 0]
+    return int(below[0]) if below.size else None
 
 
 @dataclass
@@ -194,10 +202,7 @@ class Solution:
     # --- events and peaks
     def phases(self) -> dict[str, dict[str, float | None]]:
         t, pct = self.t, 100 * self.t / self.scenario.duration_s
-        fy = self.seat[:, 1]
-        below = np.nonzero(fy < SEAT_OFF_SHARE_OF_BW * self.bw)[0]
-        below = below[below > 0]
-        k_off = int(below[0]) if below.size else None
+        k_off = seat_off_node(self.seat[:, 1], self.bw)
         events: dict[str, int | None] = {"seat_off": k_off}
         if k_off is not None:
             ankle = self.r[:, 0]
