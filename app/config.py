@@ -7,6 +7,7 @@ from functools import lru_cache
 from pydantic import Field, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from solver.time_limit import DEFAULT_TIME_LIMIT_S, TIMEOUT_MARGIN_S
 from worker.store import DEFAULT_REDIS_URL, QUEUE_NAME, RESULT_TTL_S
 
 
@@ -22,7 +23,7 @@ class Settings(BaseSettings):
     # RQ's job timeout (work-horse kill) and the solver's time limit sent with each job. The limit covers the
     # whole solve (IPOPT is stopped at the deadline); the margin covers a first compile and storing the result.
     job_timeout_s: int = Field(900, gt=0)
-    solver_time_limit_s: float = Field(300.0, gt=0)
+    solver_time_limit_s: float = Field(DEFAULT_TIME_LIMIT_S, gt=0)
     job_retries: int = Field(
         2,
         ge=0,
@@ -72,11 +73,11 @@ class Settings(BaseSettings):
 
     @model_validator(mode="after")
     def _time_limit_below_job_timeout(self) -> Settings:
-        # The solver's limit covers the whole solve; 30 s are kept for a first compile and storing the result.
-        if self.solver_time_limit_s + 30 > self.job_timeout_s:
+        # The solver's limit covers the whole solve; a margin is kept for a first compile and storing the result.
+        if self.solver_time_limit_s + TIMEOUT_MARGIN_S > self.job_timeout_s:
             raise ValueError(
                 f"STS_SOLVER_TIME_LIMIT_S = {self.solver_time_limit_s:g} s must stay below RQ's job timeout: "
-                f"limit + 30 s must be <= STS_JOB_TIMEOUT_S = {self.job_timeout_s} s"
+                f"limit + {TIMEOUT_MARGIN_S:g} s must be <= STS_JOB_TIMEOUT_S = {self.job_timeout_s} s"
             )
         return self
 

@@ -21,7 +21,7 @@ from solver import guess
 from solver.api import solve
 from solver.exceptions import SolveFailed
 from solver.scenario import RANGES, Scenario
-from solver.solve import _multistart
+from solver.strategy import search
 
 WORSE_BY = 0.001  # the scan "beats" the strategy when its J is lower by more than 0.1 %
 DEFAULT_HOLDS = tuple(range(5, 61, 5))  # 12 holds, % of the movement
@@ -66,15 +66,10 @@ def scan(scenario: Scenario, holds: tuple[int, ...]) -> tuple[float, str, int]:
     best, best_name, converged = float("inf"), "", 0
     for pct in holds:
         start = guess.start_named(pct)
-        own = start.name not in guess.STARTS
-        guess.STARTS.setdefault(start.name, start)  # the scan's start, for this call only: the strategy's own
-        try:  # list (solver.version) must stay as it is for the reported solves
-            raw = _multistart(scenario, None, time.perf_counter() + 300, [start.name])
+        try:
+            raw = search(scenario, None, time.perf_counter() + 300, table={start.name: start})
         except SolveFailed:
             continue
-        finally:
-            if own:
-                del guess.STARTS[start.name]
         converged += 1
         if raw.chosen.objective < best:
             best, best_name = raw.chosen.objective, start.name

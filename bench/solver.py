@@ -75,7 +75,7 @@ def evaluation_share(nodes: int) -> float:
     cond = conditions_for(Scenario(num_nodes=nodes), 0.004)
     lbg, ubg = prep.problem.constraint_bounds(True)
     t0 = time.perf_counter()
-    prep.cold(
+    prep.instances["cold"](
         x0=guess(cond, STARTS["hold35"], 0.004),
         p=cond.nlp_params(0.004),
         lbx=cond.lbx,
@@ -84,7 +84,7 @@ def evaluation_share(nodes: int) -> float:
         ubg=ubg,
     )
     total = time.perf_counter() - t0
-    stats = prep.cold.stats()
+    stats = prep.instances["cold"].stats()
     evals = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_"))
     return evals / total
 

@@ -5,9 +5,11 @@ from __future__ import annotations
 import time
 
 from solver.exceptions import SolveFailed
+from solver.ipopt import ProgressFn
 from solver.scenario import Scenario
 from solver.solution import Solution
-from solver.solve import DEFAULT_TIME_LIMIT_S, ProgressFn, WarmSeed, prepare, solve_raw
+from solver.solve import WarmSeed, prepare, solve_raw
+from solver.time_limit import DEFAULT_TIME_LIMIT_S
 
 __all__ = ["Scenario", "Solution", "WarmSeed", "prepare", "solve"]
 

@@ -27,8 +27,9 @@ import numpy as np
 
 from solver.body import JOINTS, LINKS, Body
 from solver.conditions import Conditions, conditions_for
+from solver.ipopt import prepare_grid
 from solver.solution import SEAT_OFF_SHARE_OF_BW, Solution
-from solver.solve import CONTACT_WIDTHS_M, RawSolution, StageRun, StartRun, _prepare_grid
+from solver.strategy import CONTACT_WIDTHS_M, RawSolution, StageRun, StartRun
 
 DELTA = 0.005  # relative step of the central differences
 NLP_STEP = 1e-4  # relative step for differentiating the conditions and the outputs along the NLP direction
@@ -129,7 +130,7 @@ def _normalize(dy: dict[str, float], y: dict[str, float], rel_step: float) -> di
 
 
 def by_differences(sol: Solution, params: list[Parameter] | None = None) -> dict[str, dict[str, float]]:
-    prepared = _prepare_grid(sol.scenario.num_nodes)
+    prepared = prepare_grid(sol.scenario.num_nodes)
     lbg, ubg = prepared.problem.constraint_bounds(sol.scenario.balanced)
     run = sol.raw.chosen
     assert run.lam_x is not None and run.lam_g is not None
@@ -140,7 +141,7 @@ def by_differences(sol: Solution, params: list[Parameter] | None = None) -> dict
         ys: list[dict[str, float]] = []
         for factor in (1 + DELTA, 1 - DELTA):
             cond = _conditions(sol, param, factor)
-            out = prepared.warm(
+            out = prepared.instances["warm"](
                 x0=run.w,
                 lam_x0=run.lam_x,
                 lam_g0=run.lam_g,
@@ -150,7 +151,7 @@ def by_differences(sol: Solution, params: list[Parameter] | None = None) -> dict
                 lbg=lbg,
                 ubg=ubg,
             )
-            if not prepared.warm.stats()["success"]:
+            if not prepared.instances["warm"].stats()["success"]:
                 ys = []
                 break
             ys.append(outputs(_solution_at(sol, cond, np.asarray(out["x"]).ravel())))
@@ -163,8 +164,8 @@ def by_differences(sol: Solution, params: list[Parameter] | None = None) -> dict
 
 
 def by_nlp(sol: Solution, params: list[Parameter] | None = None) -> dict[str, dict[str, float]]:
-    prepared = _prepare_grid(sol.scenario.num_nodes)
-    solver = prepared.cold
+    prepared = prepare_grid(sol.scenario.num_nodes)
+    solver = prepared.instances["cold"]
     hess_fn = solver.get_function("nlp_hess_l")
     jac_fn = solver.get_function("nlp_jac_g")
     grad_fn = solver.get_function("nlp_grad")

@@ -38,10 +38,11 @@ import numpy as np
 from solver.body import FLOOR_FRICTION, GRAVITY_M_S2, JOINTS, LINKS, SEAT_FRICTION, body_for
 from solver.conditions import EXTENSOR_SIGN, absolute, assist_shares, profile_at_nodes
 from solver.dynamics import LAYOUT, continuous_functions
+from solver.ipopt import ipopt_settings, ipopt_version
 from solver.limits import person_torque_limits
 from solver.problem import VariableViews
 from solver.scenario import Scenario
-from solver.solve import RawSolution, ipopt_settings, ipopt_version
+from solver.strategy import RawSolution
 from solver.version import MODEL_VERSION, SOLVER_SETTINGS
 
 RAD2DEG = 180.0 / np.pi

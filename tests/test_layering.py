@@ -11,8 +11,8 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 # solver.capability: the capability questions' names and limits (light: it imports solver.scenario only at import)
-APP_MAY_IMPORT = {"solver", "solver.scenario", "solver.version", "solver.capability", "worker", "worker.store",
-                  "worker.settings"}
+APP_MAY_IMPORT = {"solver", "solver.scenario", "solver.version", "solver.capability", "solver.time_limit", "worker",
+                  "worker.store", "worker.settings"}
 
 
 def _imports(path: Path) -> set[str]:
@@ -48,9 +48,16 @@ def test_worker_never_imports_app():
             assert name.split(".")[0] != "app", f"{path} imports {name}"
 
 
+# The one solver module the shared worker modules may read: the time limit's single definition, which imports nothing.
+SHARED_MAY_IMPORT = "solver.time_limit"
+
+
 def test_the_shared_worker_modules_are_light():
+    assert _imports(REPO / "solver" / "time_limit.py") == set()
     for mod in ("worker/store.py", "worker/settings.py"):
         for name in _imports(REPO / mod):
+            if name == SHARED_MAY_IMPORT or name.startswith(SHARED_MAY_IMPORT + "."):
+                continue
             assert name.split(".")[0] not in ("solver", "casadi", "numpy", "app", "rq"), f"{mod} imports {name}"
 
 

@@ -145,9 +145,10 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         return 2
     from solver.api import solve
     from solver.exceptions import SolveFailed
+    from worker.settings import WorkerSettings
 
-    try:
-        solution = solve(scenario)
+    try:  # STS_SOLVER_TIME_LIMIT_S holds here as in the worker (the solver itself reads no environment)
+        solution = solve(scenario, time_limit_s=WorkerSettings().solver_time_limit_s)
     except SolveFailed as exc:
         print(f"solve failed ({exc.kind}): {exc.message}", file=sys.stderr)
         return 1

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from solver.time_limit import DEFAULT_TIME_LIMIT_S, TIMEOUT_MARGIN_S
 from worker.store import DEFAULT_REDIS_URL, QUEUE_NAME, RESULT_TTL_S
 
 
@@ -16,9 +17,9 @@ class WorkerSettings(BaseSettings):
     queue_name: str = QUEUE_NAME
     # The worker's own cap on a whole solve's wall time; the job may ask for less (the API passes its limit), and
     # the task keeps it below the job's RQ timeout in any case.
-    solver_time_limit_s: float = Field(300.0, gt=0)
+    solver_time_limit_s: float = Field(DEFAULT_TIME_LIMIT_S, gt=0)
     # Margin kept between the solver's worst case and RQ's job timeout (post-processing, a first compile).
-    timeout_margin_s: float = Field(30.0, ge=0)
+    timeout_margin_s: float = Field(TIMEOUT_MARGIN_S, ge=0)
     progress_interval_s: float = Field(0.15, gt=0, description="at most one progress write per interval")
     progress_ttl_s: int = 86400
     failure_ttl_s: int = 86400

@@ -1,0 +1,111 @@
+"""Refinement: a coarser optimum carried to a finer grid (primal interpolated per node, multipliers
+interpolated and scaled by the step ratio through the named constraint views), and the grids a solve passes.
+
+| symbol | meaning                                        | unit |
+|--------|------------------------------------------------|------|
+| n_c    | intervals of the coarser grid                  | 1    |
+| n_f    | intervals of the finer grid                    | 1    |
+| h      | time step, T / n                               | s    |
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from solver.body import N_LINKS
+from solver.exceptions import SolveFailed
+from solver.ipopt import ProgressFn, prepare_grid
+from solver.problem import N_VARS_PER_NODE, ROWS_PER_NODE, ConstraintViews, VariableViews
+from solver.scenario import Scenario
+from solver.strategy import RawSolution, Seeds, StartRun, basins, search
+from solver.version import SOLVER_SETTINGS
+
+# The grid on which the refined coarse basins are compared.
+COMPARE_NODES = int(SOLVER_SETTINGS["compare_nodes"])  # type: ignore[call-overload]
+
+
+def refinement_levels(n: int) -> list[int]:
+    """Grids after the coarse one: 100 nodes (where the coarse basins are compared), then n itself.
+
+    200 -> [100, 200]; 400 -> [100, 400]; 80 -> [80]. Going 100 -> 400 directly took fewer iterations in all
+    than through 200 (80 against 54 + 93)."""
+    if n <= COMPARE_NODES:
+        return [n]
+    return [COMPARE_NODES, n]
+
+
+def interp_rows(values: np.ndarray, rows: int, width: int, n_fine: int) -> np.ndarray:
+    grid = np.asarray(values).reshape(rows, width)
+    s_c = np.linspace(0.0, 1.0, rows)
+    s_f = np.linspace(0.0, 1.0, n_fine + 1)
+    return np.column_stack([np.interp(s_f, s_c, col) for col in grid.T]).ravel()
+
+
+def primal_on(w: np.ndarray, n_c: int, n_fine: int) -> np.ndarray:
+    """A primal point of the n_c grid on the n_fine grid, poses and torques interpolated per node."""
+    r_c, u_c = VariableViews(n_c).split(w)
+    return VariableViews(n_fine).join(
+        interp_rows(r_c, n_c + 1, N_LINKS, n_fine).reshape(-1, N_LINKS),
+        interp_rows(u_c, n_c + 1, N_LINKS, n_fine).reshape(-1, N_LINKS),
+    )
+
+
+def duals_on(run: StartRun, n_c: int, n_fine: int) -> tuple[np.ndarray, np.ndarray]:
+    """The coarse multipliers on the fine grid: interpolated per node and scaled by the step ratio, since the
+    cost and the scaled DEL residuals of one node are proportional to h."""
+    assert run.lam_x is not None and run.lam_g is not None
+    ratio = n_c / n_fine
+    lam_x = interp_rows(run.lam_x, n_c + 1, N_VARS_PER_NODE, n_fine) * ratio
+    rows, pen = ConstraintViews(n_c).split(run.lam_g)
+    # The DEL rows scale with h (as the cost does); the floor rows are forces per body weight at a node, whose
+    # multipliers carry the cost's h as well.
+    lam_rows = interp_rows(rows, n_c + 1, ROWS_PER_NODE, n_fine).reshape(-1, ROWS_PER_NODE) * ratio
+    lam_pen = interp_rows(pen, n_c + 1, 1, n_fine) * ratio
+    return lam_x, ConstraintViews(n_fine).join(lam_rows, lam_pen)
+
+
+def seeds_on(runs: list[StartRun], n_c: int, level: int) -> Seeds:
+    """The runs' optima as the starts of a search on the `level` grid, each named after its start."""
+    seeds = Seeds({}, {})
+    for run in runs:
+        name = f"{run.start}@{level}"
+        seeds.w[name] = primal_on(run.w, n_c, level)
+        seeds.duals[name] = duals_on(run, n_c, level)
+        seeds.origins[name] = run.start
+    return seeds
+
+
+def refine(
+    coarse: RawSolution,
+    scenario: Scenario,
+    progress: ProgressFn | None,
+    deadline: float,
+    starts: list[str] | None,
+) -> RawSolution:
+    """The coarse answer carried grid by grid to the scenario's own node count.
+
+    Every converged basin is carried to the first finer grid and the best is chosen there: which basin is lowest
+    can change with the grid, and choosing on the coarse grid alone gave non-monotone convergence. Beyond the
+    first refinement only the best goes on (finer grids cost more), and basins far above the best are not worth
+    refining at all. Competing basins get an iteration budget: one that needs more has left its basin. When no
+    basin carries over, that grid is searched afresh."""
+    history = list(coarse.starts)
+    current = coarse
+    levels = refinement_levels(scenario.num_nodes)
+    for level in levels:
+        lineages = (basins(current.starts, current.chosen.objective) if level == levels[0] else []) or [
+            current.chosen
+        ]
+        prepare_grid(level)
+        seeds = seeds_on(lineages, current.problem.num_intervals, level)
+        target = scenario.with_changes(num_nodes=level)
+        try:
+            current = search(target, progress, deadline, seeds=seeds, activity="refining")
+        except SolveFailed as exc:
+            if exc.kind == "timed_out":
+                raise
+            current = search(target, progress, deadline, starts)
+        history += current.starts
+    current.starts = history
+    current.coarse_objectives = {r.name: r.objective for r in coarse.starts}
+    return current
