@@ -465,6 +465,10 @@ class Solution:
                     "converged": {run.name: run.success for run in self.raw.starts},
                     "objective_spread": self.raw.objective_spread,
                     "basins": self.basins(),
+                    # how the coarse grid was started (solver/solve.py): "atlas" from the nearest atlas points
+                    # (SOLVER_SETTINGS["atlas"] names the atlas), "cold_after_atlas" when none carried over
+                    "path": self.raw.path,
+                    "atlas_neighbours": self.raw.atlas_neighbours,
                 },
                 "stages": [st.__dict__ for st in all_stages],
                 "package_version": package_version(),

@@ -17,7 +17,9 @@ from typing import Any
 
 import numpy as np
 
+from solver import atlas
 from solver.exceptions import SolveFailed
+from solver.guess import STARTS, start_named
 from solver.ipopt import Prepared, ProgressFn, prepare_grid
 from solver.refine import duals_on, primal_on, refine, refinement_levels
 from solver.scenario import Scenario
@@ -29,6 +31,10 @@ from solver.version import SOLVER_SETTINGS
 COARSE_NODES = int(SOLVER_SETTINGS["coarse_nodes"])  # type: ignore[call-overload]
 # A warm start from a neighbour's optimum that needs more than this has not carried over: the full strategy runs.
 SEED_MAX_ITER = 60
+# The atlas path: this many nearest atlas points start the coarse search (solver/atlas.py).
+ATLAS_NEIGHBOURS = int(SOLVER_SETTINGS["atlas_neighbours"])  # type: ignore[call-overload]
+# The dense search: one start per hold of atlas.DENSE_HOLDS_PCT, cold (the atlas builder's search).
+DENSE_TABLE = {s.name: s for s in map(start_named, atlas.DENSE_HOLDS_PCT)}
 # Progress: the share of a whole solve the scan of starts stands for; refinement takes the rest.
 SEARCH_SHARE = 0.7
 
@@ -79,6 +85,7 @@ def solve_raw(
     time_limit_s: float = DEFAULT_TIME_LIMIT_S,
     starts: list[str] | None = None,
     seed: WarmSeed | None = None,
+    dense: bool = False,
 ) -> RawSolution:
     """Multi-start on the coarse grid, then the fine grid from the coarse optimum; raises SolveFailed.
 
@@ -87,6 +94,11 @@ def solve_raw(
     With `seed` (a neighbouring scenario's optimum), a warm-started solve from it on the coarse grid replaces the
     multi-start there, and the refinement runs as usual; if it does not converge within its budget, the full
     strategy runs. A seeded answer may lie in another basin than the unseeded one.
+
+    Without a seed or given starts, the coarse grid starts from the nearest atlas points (solver/atlas.py); when
+    none of them converges within its budget, the cold scan runs, and `path` says which was taken. `dense` runs
+    the atlas builder's search instead (twelve holds, cold): what the atlas stores, and what benchmarks compare
+    the atlas path with.
     """
     t_start = time.perf_counter()
     deadline = t_start + time_limit_s
@@ -98,10 +110,19 @@ def solve_raw(
     # coarse iterations (at 100 nodes a failing one ran at 40 ms an iteration), and the seeded basin still goes
     # through the refinement. Measured over four sweeps (bench/study_warm.py): 23 s against 40 s when the target
     # grid was seeded, and no seeded objective more than 1 % above the full strategy's (5.8 % before).
-    coarse = _from_seed(coarse_scenario, seed, progress, deadline) if seed is not None else None
+    coarse: RawSolution | None = None
+    if seed is not None:
+        coarse, fallback = _from_seed(coarse_scenario, seed, progress, deadline), "cold_after_neighbour"
+    elif starts is None and not dense:
+        coarse = _from_atlas(coarse_scenario, progress, deadline)
+        fallback = "cold" if atlas.shipped() is None else "cold_after_atlas"
+    else:
+        fallback = "dense" if dense else "cold"
     if coarse is None:
-        coarse = search(coarse_scenario, progress, deadline, starts)
+        coarse = search(coarse_scenario, progress, deadline, starts, table=DENSE_TABLE if dense else STARTS)
+        coarse.path = fallback
     current = coarse if n <= COARSE_NODES else refine(coarse, scenario, progress, deadline, starts)
+    current.path, current.atlas_neighbours = coarse.path, coarse.atlas_neighbours
     current.wall_s = time.perf_counter() - t_start
     return current
 
@@ -117,11 +138,40 @@ def _from_seed(
         budget=SEED_MAX_ITER,
     )
     try:
-        return search(scenario, progress, deadline, seeds=seeds)
+        out = search(scenario, progress, deadline, seeds=seeds)
     except SolveFailed as exc:
         if exc.kind == "timed_out":
             raise
         return None
+    out.path = "neighbour"
+    return out
+
+
+def _from_atlas(scenario: Scenario, progress: ProgressFn | None, deadline: float) -> RawSolution | None:
+    """The coarse search from the nearest atlas points (each a warm start with its multipliers, within
+    SEED_MAX_ITER); None when there is no atlas or none of them converges."""
+    shipped = atlas.shipped()
+    if shipped is None:
+        return None
+    near = shipped.nearest(scenario, ATLAS_NEIGHBOURS)
+    if not near:
+        return None
+    n, seeds = scenario.num_nodes, Seeds({}, {}, budget=SEED_MAX_ITER)
+    n_atlas = int(shipped.meta["coarse_nodes"])
+    for rank, (_, entry) in enumerate(near, 1):
+        run = StartRun("atlas", [], entry.w, entry.objective, True, entry.lam_x, entry.lam_g, n_atlas)
+        name = f"atlas{rank}"
+        seeds.w[name] = primal_on(run.w, n_atlas, n)
+        seeds.duals[name] = duals_on(run, n_atlas, n)
+    try:
+        out = search(scenario, progress, deadline, seeds=seeds)
+    except SolveFailed as exc:
+        if exc.kind == "timed_out":
+            raise
+        return None
+    out.path = "atlas"
+    out.atlas_neighbours = [{"index": e.index, "distance": round(d, 6)} for d, e in near]
+    return out
 
 
 def _monotone(progress: ProgressFn) -> ProgressFn:

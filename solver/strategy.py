@@ -95,6 +95,10 @@ class RawSolution:
     wall_s: float = 0.0
     compiled: bool = False
     coarse_objectives: dict[str, float] = field(default_factory=dict)
+    # how the coarse grid was started: "atlas", "cold" (the scan), "cold_after_atlas" (no atlas point carried
+    # over), "neighbour" / "cold_after_neighbour" (a given seed), "dense" (the atlas builder's search)
+    path: str = "cold"
+    atlas_neighbours: list[dict[str, float]] = field(default_factory=list)  # the atlas points tried: index, d
 
     @property
     def objective_spread(self) -> float:

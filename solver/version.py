@@ -17,5 +17,9 @@ SOLVER_SETTINGS: dict[str, object] = {
     "basin_tolerance": 0.03,
     "refinement": "warm-started, multipliers interpolated per node and scaled by the step ratio",
     "tol": 1e-6,
+    # the atlas of best-known optima (solver/atlas.py): the version of the file that ships (its sha256, 12 hex
+    # digits; None: no atlas, every solve scans cold), and how many of its nearest points start a solve
+    "atlas": None,
+    "atlas_neighbours": 2,
     "torque_rate_weight_s2": 0.01,
 }

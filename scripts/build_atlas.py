@@ -1,0 +1,170 @@
+"""Build the atlas of best-known optima: python scripts/build_atlas.py [--points N] [--workers W] [--check K]
+
+Design, per model variant: a scrambled Sobol sequence (fixed seed) over solver.atlas.AXES, the paper's
+presets, and the range corners (each axis at its low and its high end, the other fields at their defaults). Each
+point is solved at the compare grid by the dense search (solver.solve.solve_raw(dense=True)), and the coarse
+optimum of the lineage that won there is stored. Points whose dense search fails (no rise exists, or none was
+found) are left out and counted. Prints the run time and the file's size and version; `--check K` re-solves K
+points of the shipped atlas and compares them with what is stored (exact, as float32).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from multiprocessing import Pool
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.stats import qmc
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from app.presets import EXPERIMENTS  # noqa: E402
+from solver import atlas  # noqa: E402
+from solver.codegen import source_key  # noqa: E402
+from solver.exceptions import SolveFailed  # noqa: E402
+from solver.scenario import MODEL_VARIANTS, Scenario  # noqa: E402
+from solver.solve import COARSE_NODES, solve_raw  # noqa: E402
+from solver.strategy import StartRun  # noqa: E402
+from solver.version import MODEL_VERSION, SOLVER_SETTINGS  # noqa: E402
+
+FORMAT_VERSION = 1
+SOBOL_SEED = 20261217
+# Bodies outside this body-mass index are not sampled (a 200 kg, 1.2 m person is in the valid ranges but no
+# design point is spent on them; their solves start from the nearest point like any other).
+BMI_RANGE = (15.0, 45.0)
+SIGNIFICANT = 4  # sampled values are rounded to this many significant digits: readable, reproducible scenarios
+
+
+def _round(x: float) -> float:
+    return float(f"{x:.{SIGNIFICANT}g}")
+
+
+def sobol_points(variant: str, count: int) -> list[Scenario]:
+    sampler = qmc.Sobol(d=len(atlas.AXES), scramble=True, seed=SOBOL_SEED)
+    out: list[Scenario] = []
+    while len(out) < count:
+        for u in sampler.random(64):
+            fields = {ax.field: _round(ax.from_unit(float(v))) for ax, v in zip(atlas.AXES, u, strict=True)}
+            if not BMI_RANGE[0] <= fields["body_mass_kg"] / fields["body_height_m"] ** 2 <= BMI_RANGE[1]:
+                continue
+            out.append(Scenario(model_variant=variant, **fields))
+            if len(out) == count:
+                break
+    return out
+
+
+def preset_points(variant: str) -> list[Scenario]:
+    seen: dict[str, Scenario] = {}
+    for _, field, values, _ in EXPERIMENTS.values():
+        for v in values:
+            sc = Scenario(model_variant=variant, **{field: v})
+            seen.setdefault(sc.canonical_json(), sc)
+    return list(seen.values())
+
+
+def corner_points(variant: str) -> list[Scenario]:
+    out = []
+    for ax in atlas.AXES:
+        for value in ax.bounds:
+            fields: dict[str, Any] = {ax.field: value}
+            if ax.field in ("body_mass_kg", "body_height_m"):  # the other at the de Leva reference's value
+                fields.setdefault("body_mass_kg", 70.0)
+                fields.setdefault("body_height_m", 1.75)
+            out.append(Scenario(model_variant=variant, **fields))
+    return out
+
+
+def design(points_per_variant: int) -> list[Scenario]:
+    out: list[Scenario] = []
+    for variant in MODEL_VARIANTS:
+        out += preset_points(variant) + corner_points(variant) + sobol_points(variant, points_per_variant)
+    return out
+
+
+def best_coarse_lineage(scenario: Scenario) -> StartRun | None:
+    """The coarse optimum whose refinement won the dense search at the compare grid, with that J."""
+    try:
+        raw = solve_raw(scenario.with_changes(num_nodes=int(SOLVER_SETTINGS["compare_nodes"])), dense=True)  # type: ignore[call-overload]
+    except SolveFailed:
+        return None
+    coarse = next(r for r in raw.starts if r.num_nodes == COARSE_NODES and r.name == raw.chosen.start)
+    return StartRun(coarse.name, [], coarse.w, raw.chosen.objective, True, coarse.lam_x, coarse.lam_g,
+                    COARSE_NODES)
+
+
+def _solve_point(sc_json: str) -> tuple[str, StartRun | None, float]:
+    t0 = time.perf_counter()
+    run = best_coarse_lineage(Scenario.model_validate(json.loads(sc_json)))
+    return sc_json, run, time.perf_counter() - t0
+
+
+def build(points_per_variant: int, workers: int, path: Path) -> None:
+    scenarios = design(points_per_variant)
+    t0 = time.perf_counter()
+    entries: list[tuple[Scenario, StartRun]] = []
+    failed = 0
+    with Pool(workers) as pool:
+        for i, (sc_json, run, dt) in enumerate(pool.imap(_solve_point, [s.canonical_json() for s in scenarios])):
+            if run is None:
+                failed += 1
+            else:
+                entries.append((Scenario.model_validate(json.loads(sc_json)), run))
+            if i % 20 == 0:
+                print(f"{i + 1}/{len(scenarios)} points, {failed} without a rise, last {dt:.1f} s", flush=True)
+    wall = time.perf_counter() - t0
+    meta = {
+        "format": FORMAT_VERSION,
+        "model_version": MODEL_VERSION,
+        "coarse_nodes": COARSE_NODES,
+        "problem_key": source_key(COARSE_NODES),
+        "dense_holds_pct": list(atlas.DENSE_HOLDS_PCT),
+        "design": {"sobol_seed": SOBOL_SEED, "points_per_variant": points_per_variant, "bmi_range": BMI_RANGE,
+                   "significant_digits": SIGNIFICANT},
+        "axes": [{"field": ax.field, "log": ax.log, "range": list(ax.bounds)} for ax in atlas.AXES],
+        "points": len(entries),
+        "without_rise": failed,
+    }
+    atlas.save(path, meta, entries)
+    size = path.stat().st_size
+    print(f"atlas: {len(entries)} points ({failed} design points without a rise) in {wall:.0f} s on {workers} "
+          f"workers; {size / 1e6:.2f} MB; version {atlas.file_version(path)}")
+    print(f'set SOLVER_SETTINGS["atlas"] = "{atlas.file_version(path)}" in solver/version.py')
+
+
+def check(count: int, path: Path) -> int:
+    """Re-solve `count` stored points (spread over the file) and compare them with the stored ones."""
+    shipped = atlas.read(path)
+    picks = np.linspace(0, len(shipped.scenarios) - 1, count).round().astype(int)
+    bad = 0
+    for i in picks:
+        entry = shipped.entry(int(i))
+        run = best_coarse_lineage(entry.scenario)
+        same = run is not None and all(
+            np.array_equal(np.asarray(getattr(run, k), dtype=np.float32), getattr(shipped, k)[i])
+            for k in ("w", "lam_x", "lam_g")
+        )
+        print(f"point {i}: {'reproduced' if same else 'DIFFERS'} ({entry.start}, J {entry.objective:.1f})")
+        bad += not same
+    return 1 if bad else 0
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--points", type=int, default=256, help="Sobol points per model variant (default 256)")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--output", type=Path, default=atlas.ATLAS_PATH)
+    ap.add_argument("--check", type=int, default=0, help="re-solve this many stored points instead of building")
+    args = ap.parse_args()
+    if args.check:
+        return check(args.check, args.output)
+    build(args.points, args.workers, args.output)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

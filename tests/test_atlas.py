@@ -1,0 +1,101 @@
+"""The atlas of best-known optima (solver/atlas.py): the shipped file is the one the settings name and matches the
+model and the compiled problem; its points are what the builder makes; solves start from it and fall back to the
+cold scan when no atlas point carries over."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from solver import atlas
+from solver.scenario import Scenario
+from solver.version import MODEL_VERSION, SOLVER_SETTINGS
+
+REPO = Path(__file__).resolve().parent.parent
+needs_atlas = pytest.mark.skipif(
+    SOLVER_SETTINGS["atlas"] is None, reason='no atlas ships yet (SOLVER_SETTINGS["atlas"] is None)'
+)
+
+
+def test_coordinates_map_each_range_onto_the_unit_interval():
+    lo = Scenario(duration_s=0.8, seat_height_pct=65, knee_effort_weight=1, knee_strength_pct=20,
+                  trunk_flexion_deg=0, shank_angle_deg=-10, body_mass_kg=30, body_height_m=1.2)
+    c = atlas.coordinates(lo)
+    assert np.allclose(c, 0.0)
+    hi = Scenario(duration_s=4.0, seat_height_pct=140, knee_effort_weight=100, knee_strength_pct=100,
+                  trunk_flexion_deg=60, shank_angle_deg=30, body_mass_kg=200, body_height_m=2.2,
+                  assist_knee_pct=80, assist_hip_pct=80)
+    assert np.allclose(atlas.coordinates(hi), 1.0)
+    # the log axis: knee effort weight 10 is half way between 1 and 100
+    mid = atlas.coordinates(Scenario(knee_effort_weight=10))[[a.field for a in atlas.AXES].index("knee_effort_weight")]
+    assert mid == pytest.approx(0.5)
+    # a null body is the paper's subject, a null shank angle the variant's own
+    assert np.allclose(atlas.coordinates(Scenario()), atlas.coordinates(
+        Scenario(body_mass_kg=67.08, body_height_m=1.75, shank_angle_deg=10)))
+
+
+@needs_atlas
+def test_the_shipped_atlas_is_the_one_the_settings_name_and_matches_the_model_and_the_compiled_problem():
+    from solver.codegen import source_key
+    from solver.solve import COARSE_NODES
+
+    assert atlas.file_version() == SOLVER_SETTINGS["atlas"], (
+        "solver/data/atlas.npz is not the atlas solver/version.py names: rebuild it with "
+        "`python scripts/build_atlas.py` and set the version it prints")
+    shipped = atlas.shipped()
+    assert shipped is not None
+    meta = shipped.meta
+    assert meta["model_version"] == MODEL_VERSION, "the atlas was built for another model version: rebuild it"
+    assert meta["coarse_nodes"] == COARSE_NODES
+    assert meta["problem_key"] == source_key(COARSE_NODES), (
+        "the compiled problem changed since the atlas was built: rebuild it (scripts/build_atlas.py)")
+    assert set(shipped.variants) == {"physical", "paper"}
+    # the paper's presets are atlas points
+    names = {sc.canonical_json() for sc in shipped.scenarios}
+    assert Scenario(duration_s=1.3).canonical_json() in names
+    assert shipped.w.shape[1] == 12 * (COARSE_NODES + 1)
+    assert REPO.joinpath("solver", "data", "atlas.npz").stat().st_size < 8e6
+
+
+@needs_atlas
+def test_the_nearest_points_are_of_the_same_variant_and_sorted_by_distance():
+    shipped = atlas.shipped()
+    assert shipped is not None
+    near = shipped.nearest(Scenario(duration_s=1.3, model_variant="paper"), 3)
+    assert [e.scenario.model_variant for _, e in near] == ["paper"] * 3
+    assert near[0][0] == 0.0  # a preset is its own nearest point
+    assert [d for d, _ in near] == sorted(d for d, _ in near)
+
+
+@pytest.mark.slow
+@needs_atlas
+def test_the_builder_reproduces_stored_points_exactly():
+    out = subprocess.run([sys.executable, "scripts/build_atlas.py", "--check", "2"], cwd=REPO,
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert out.stdout.count("reproduced") == 2
+
+
+@pytest.mark.slow
+@needs_atlas
+def test_a_solve_starts_from_the_atlas_and_falls_back_to_the_cold_scan(monkeypatch):
+    from solver import solve as solve_module
+    from solver.api import solve
+
+    sol = solve(Scenario(duration_s=1.5, seat_height_pct=90))
+    strategy = sol.to_dict()["solver"]["strategy"]
+    assert strategy["path"] == "atlas"
+    assert strategy["starts"][:2] == ["atlas1", "atlas2"]
+    assert len(strategy["atlas_neighbours"]) == SOLVER_SETTINGS["atlas_neighbours"]
+    assert sol.to_dict()["solver"]["settings"]["atlas"] == atlas.file_version()
+    # with no iteration to spare, no atlas point carries over: the cold scan answers, and says so
+    monkeypatch.setattr(solve_module, "SEED_MAX_ITER", 1)
+    cold = solve(Scenario(duration_s=1.5, seat_height_pct=90))
+    assert cold.to_dict()["solver"]["strategy"]["path"] == "cold_after_atlas"
+    assert cold.raw.chosen.start.startswith("hold")
+    json.dumps(cold.to_dict(), allow_nan=False)
