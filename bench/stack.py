@@ -1,11 +1,11 @@
-"""The whole service on this machine for a benchmark: a private redis-server, RQ worker processes and uvicorn."""
+"""The whole service on this machine for a benchmark: a private redis-server, RQ worker processes and uvicorn,
+started by the test harness (tests/support), so that the benchmarks and the tests run the same processes."""
 
 from __future__ import annotations
 
 import os
-import shutil
-import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -15,8 +15,9 @@ import httpx
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
+os.environ.setdefault("STS_CACHE_DIR", str(REPO / ".sts-cache"))
 
-from worker.serve import free_port, start_redis, wait_for_port  # noqa: E402
+from tests.support.processes import start_api, start_redis_server, start_worker, stop_worker  # noqa: E402
 
 
 @contextmanager
@@ -29,49 +30,26 @@ def service(
     """(API base URL, Redis URL) while the block runs; every process is stopped afterwards.
 
     `env` is added to the processes' environment; `log_dir` keeps the worker's and uvicorn's output (else the
-    workers' is dropped and uvicorn's warnings go to this terminal)."""
-    os.environ.setdefault("STS_CACHE_DIR", str(REPO / ".sts-cache"))
-    redis_proc, redis_url, tmp = start_redis()
-    full_env = dict(os.environ, **(env or {}), STS_REDIS_URL=redis_url)
-    port = free_port()
-    worker_out = open(log_dir / "worker.log", "w") if log_dir else subprocess.DEVNULL  # noqa: SIM115
-    api_out = open(log_dir / "api.log", "w") if log_dir else None  # noqa: SIM115
-    procs = [
-        subprocess.Popen(
-            [sys.executable, "-m", "worker.cli", "worker", "--count", str(workers)],
-            cwd=REPO,
-            env=full_env,
-            stdout=worker_out,
-            stderr=subprocess.STDOUT,
-        ),
-        subprocess.Popen(
-            [sys.executable, "-m", "uvicorn", "app.main:app", "--host", "127.0.0.1", "--port", str(port)]
-            + ["--no-access-log", "--log-level", "warning"],
-            cwd=REPO,
-            env=full_env,
-            stdout=api_out,
-            stderr=subprocess.STDOUT if api_out else None,
-        ),
-    ]
-    base = f"http://127.0.0.1:{port}"
-    try:
-        assert wait_for_port("127.0.0.1", port, 30, procs[1]), "uvicorn did not start"
-        with httpx.Client(base_url=base, timeout=30) as c:
-            deadline = time.monotonic() + ready_timeout_s
-            while c.get("/api/v1/health").json()["workers"]["live"] < workers:
-                assert time.monotonic() < deadline, "the workers did not start"
-                time.sleep(0.2)
-        time.sleep(1.0)  # let the workers finish their warm-up solve
-        yield base, redis_url
-    finally:
-        for p in procs:
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                p.kill()
-        redis_proc.terminate()
-        redis_proc.wait(timeout=10)
-        if tmp:
-            shutil.rmtree(tmp, ignore_errors=True)
+    output is dropped)."""
+    env = env or {}
+    with tempfile.TemporaryDirectory(prefix="sts-bench-") as tmp:
+        redis = start_redis_server(Path(tmp) / "redis")
+        worker = api = None
+        try:
+            worker = start_worker(
+                redis.url, log_dir / "worker.log" if log_dir else None, None, workers, False, **env
+            )
+            api = start_api(redis.url, log_dir / "api.log" if log_dir else None, **env)
+            with httpx.Client(base_url=api.base_url, timeout=30) as c:
+                deadline = time.monotonic() + ready_timeout_s
+                while c.get("/api/v1/health").json()["workers"]["live"] < workers:
+                    assert time.monotonic() < deadline, "the workers did not start"
+                    time.sleep(0.2)
+            time.sleep(1.0)  # let the workers finish their warm-up solve
+            yield api.base_url, redis.url
+        finally:
+            if api is not None:
+                api.stop()
+            if worker is not None:
+                stop_worker(worker, timeout_s=30)
+            redis.stop()

@@ -1,5 +1,5 @@
 """Browser tests: real headless Chromium (Debian's `chromium`, driven by Playwright) against the real app, a real RQ
-worker and a real redis-server, started here like the service tests start theirs (tests/service/conftest.py).
+worker and a real redis-server, started by the harness in tests/support like every tier's.
 
 Skipped, saying why, only when /usr/bin/chromium (or Playwright) is absent; ./scripts/install installs both.
 """
@@ -12,14 +12,14 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from service.conftest import (
+
+from tests.service.conftest import redis_or_skip
+from tests.support.processes import (
     CACHE_DIR,
     REPO,
     ApiServer,
     RedisServer,
-    _stop,
     start_api,
-    start_redis_server,
     start_worker,
     stop_worker,
 )
@@ -72,7 +72,7 @@ def screenshots() -> Path:
 
 @pytest.fixture(scope="session")
 def b_redis(b_artifacts: Path) -> Iterator[RedisServer]:
-    server = start_redis_server(b_artifacts / "redis")
+    server = redis_or_skip(b_artifacts / "redis")
     yield server
     server.stop()
 
@@ -88,7 +88,7 @@ def b_worker(b_redis: RedisServer, b_artifacts: Path) -> Iterator[subprocess.Pop
 def app_server(b_redis: RedisServer, b_worker: subprocess.Popen, b_artifacts: Path) -> Iterator[ApiServer]:
     server = start_api(b_redis.url, b_artifacts / "api.log", STS_SSE_POLL_INTERVAL_S="0.05")
     yield server
-    _stop(server.proc)
+    server.stop()
 
 
 @pytest.fixture(scope="session")

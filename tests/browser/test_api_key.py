@@ -6,12 +6,14 @@ import re
 from collections.abc import Iterator
 
 import pytest
-from playwright.sync_api import expect
 
-from tests.service.conftest import ApiServer, _stop, start_api
+from tests.support.processes import ApiServer, start_api
 
 from .conftest import NODES
 from .test_pages import _open_form, _set_nodes, _solve_on_form
+
+# without Playwright the module is skipped (the conftest says why), not a collection error
+expect = pytest.importorskip("playwright.sync_api").expect
 
 KEY = "clinic-key-123"
 
@@ -20,7 +22,7 @@ KEY = "clinic-key-123"
 def keyed_server(b_redis, b_worker, b_artifacts) -> Iterator[ApiServer]:
     server = start_api(b_redis.url, b_artifacts / "api-keyed.log", STS_API_KEYS=KEY)
     yield server
-    _stop(server.proc)
+    server.stop()
 
 
 def test_the_form_asks_for_the_key_and_solves_with_it(browser, keyed_server):

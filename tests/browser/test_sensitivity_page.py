@@ -6,9 +6,12 @@ import re
 import time
 
 import httpx
-from playwright.sync_api import expect
+import pytest
 
 from .conftest import NODES
+
+# without Playwright the module is skipped (the conftest says why), not a collection error
+expect = pytest.importorskip("playwright.sync_api").expect
 
 
 def test_the_sensitivity_page_ranks_the_parameters(page, app_server, screenshots):

@@ -6,7 +6,8 @@ from __future__ import annotations
 import httpx
 import pytest
 
-from tests.capabilities.conftest import CAPABILITY_NODES, wait_capability
+from tests.capabilities.conftest import CAPABILITY_NODES
+from tests.support.polling import wait_capability
 
 PROBLEM = "application/problem+json"
 

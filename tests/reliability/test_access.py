@@ -11,7 +11,7 @@ from rq.job import Job, JobStatus
 from rq.serializers import JSONSerializer
 
 from app.schemas import ScenarioCreate
-from tests.reliability.conftest import Procs
+from tests.support.processes import Procs
 from worker import store
 
 

@@ -11,7 +11,8 @@ import time
 import httpx
 import pytest
 
-from tests.reliability.conftest import Procs, poll_until_done
+from tests.support.polling import poll_until_done
+from tests.support.processes import Procs
 
 pytestmark = pytest.mark.slow
 CONCURRENT = 40

@@ -14,7 +14,8 @@ import pytest
 from rq import Queue
 
 from app.schemas import ScenarioCreate
-from tests.reliability.conftest import Procs, poll_until_done
+from tests.support.polling import poll_until_done
+from tests.support.processes import Procs
 from worker import store
 
 

@@ -17,7 +17,8 @@ from rq import Worker
 from rq.job import Job
 from rq.serializers import JSONSerializer
 
-from tests.reliability.conftest import Procs, horse_pids, poll_until_done, wait_status
+from tests.support.polling import horse_pids, poll_until_done, wait_status
+from tests.support.processes import Procs
 from worker import store
 
 pytestmark = pytest.mark.slow

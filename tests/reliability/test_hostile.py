@@ -10,7 +10,8 @@ from collections.abc import Iterator
 import httpx
 import pytest
 
-from tests.reliability.conftest import Procs, poll_until_done
+from tests.support.polling import poll_until_done
+from tests.support.processes import Procs
 from worker import store
 
 # At 20 nodes, a 200 kg body with a 20 % knee from the lowest seat in 0.8 s: IPOPT proves it infeasible (~1 s).

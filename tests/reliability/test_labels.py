@@ -9,7 +9,8 @@ import json
 import httpx
 import pytest
 
-from tests.reliability.conftest import Procs, poll_until_done
+from tests.support.polling import poll_until_done
+from tests.support.processes import Procs
 from worker import store
 
 pytestmark = pytest.mark.slow

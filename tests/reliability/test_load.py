@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from bench.load import P99_TARGET_MS, distinct_scenarios, run_load
-from tests.reliability.conftest import Procs
+from tests.support.processes import Procs
 
 pytestmark = pytest.mark.slow
 

@@ -8,7 +8,8 @@ import pytest
 from rq import Queue
 from rq.job import Job
 
-from tests.reliability.conftest import Procs, poll_until_done
+from tests.support.polling import poll_until_done
+from tests.support.processes import Procs
 from worker import store
 from worker.settings import WorkerSettings
 

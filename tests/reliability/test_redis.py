@@ -9,7 +9,8 @@ import httpx
 import pytest
 import redis
 
-from tests.reliability.conftest import Procs, poll_until_done
+from tests.support.polling import poll_until_done
+from tests.support.processes import Procs
 from worker import store
 from worker.serve import redis_server_args
 

@@ -11,7 +11,8 @@ import httpx
 import pytest
 from rq import Queue
 
-from tests.reliability.conftest import Procs, poll_until_done
+from tests.support.polling import poll_until_done
+from tests.support.processes import Procs
 from worker import store
 
 

@@ -17,7 +17,8 @@ import pytest
 from rq.job import Job
 from rq.serializers import JSONSerializer
 
-from tests.reliability.conftest import FAST_LIVENESS, REPO, Procs, env_for, poll_until_done, wait_status
+from tests.support.polling import poll_until_done, wait_status
+from tests.support.processes import FAST_LIVENESS, REPO, Procs, env_for
 from worker import store
 from worker.serve import free_port
 

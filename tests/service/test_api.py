@@ -10,9 +10,10 @@ from pathlib import Path
 import httpx
 import pytest
 
-from tests.service.conftest import TEST_NODES, RedisServer, _stop, start_api, wait_finished
+from tests.service.conftest import TEST_NODES
+from tests.support.polling import wait_finished
+from tests.support.processes import RedisServer, start_api
 from worker import store
-from worker.serve import free_port
 
 PROBLEM = "application/problem+json"
 
@@ -239,7 +240,7 @@ def test_failed_solve_is_reported_with_the_solver_status_and_can_be_resubmitted(
             sid = r.json()["id"]
             failed = wait_finished(c, sid)
     finally:
-        _stop(tight.proc)
+        tight.stop()
     assert failed["status"] == "failed", failed
     err = failed["error"]
     assert err["kind"] == "timed_out"
@@ -259,7 +260,7 @@ def test_failed_solve_is_reported_with_the_solver_status_and_can_be_resubmitted(
 def test_503_when_redis_is_down_and_recovery_when_it_is_back(artifacts: Path):
     workdir = artifacts / "redis-flaky"
     workdir.mkdir()
-    server = RedisServer(free_port(), workdir)
+    server = RedisServer(workdir)
     server.start()
     app = start_api(server.url, artifacts / "api-flaky.log", STS_UNAVAILABLE_RETRY_AFTER_S="7")
     try:
@@ -280,5 +281,5 @@ def test_503_when_redis_is_down_and_recovery_when_it_is_back(artifacts: Path):
                 time.sleep(0.2)
             assert c.get(f"/api/v1/solves/{'a' * 64}").status_code == 404
     finally:
-        _stop(app.proc)
+        app.stop()
         server.stop()

@@ -9,7 +9,8 @@ from concurrent.futures import ThreadPoolExecutor
 import httpx
 import pytest
 
-from tests.service.conftest import TEST_NODES, wait_finished
+from tests.service.conftest import TEST_NODES
+from tests.support.polling import wait_finished
 from worker import store
 
 

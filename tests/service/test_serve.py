@@ -10,7 +10,7 @@ import time
 
 import httpx
 
-from tests.service.conftest import CACHE_DIR, REPO
+from tests.support.processes import CACHE_DIR, REPO
 from worker.serve import free_port
 
 

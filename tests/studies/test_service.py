@@ -12,9 +12,9 @@ import httpx
 import pytest
 
 from solver.guess import STARTS
-from tests.service.conftest import wait_finished
-from tests.studies.conftest import STUDY_NODES, wait_study
+from tests.studies.conftest import STUDY_NODES
 from tests.studies.opensim_reader import read_storage
+from tests.support.polling import wait_finished, wait_study
 
 SEATS = [70, 85, 100, 115, 130]
 PROBLEM = "application/problem+json"

@@ -1,0 +1,1 @@
+"""The one test harness: real redis-server, RQ worker and API processes for every test tier and for bench/."""
