@@ -185,7 +185,7 @@ def _allowed_methods(request: Request) -> str:
         probe = {**request.scope, "method": method}
         if any(route.matches(probe)[0] == Match.FULL for route in request.app.router.routes):
             methods.add(method)
-    if "GET" in methods and not request.url.path.endswith("/events"):
+    if "GET" in methods:  # HEAD runs as GET (HeadAsGetMiddleware), or has its own route (the event stream)
         methods.add("HEAD")
     return ", ".join(sorted(methods))
 

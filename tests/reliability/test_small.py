@@ -1,6 +1,6 @@
 """The smaller points of issue 13 against the real server (uvicorn + redis-server): a null byte in a static path,
-405 with a real Allow header, HEAD on the API's GET routes, -0.0 == 0.0, result.json documented as an object,
-slow clients closed by the server."""
+405 with a real Allow header, HEAD on the API's GET routes (the event stream's included), -0.0 == 0.0,
+result.json documented as an object, slow clients closed by the server."""
 
 from __future__ import annotations
 
@@ -30,6 +30,7 @@ def test_null_bytes_methods_head_and_negative_zero(procs: Procs) -> None:
             ("POST", "/api/v1/presets", {"GET", "HEAD"}),
             ("DELETE", "/api/v1/solves/" + "0" * 64, {"GET", "HEAD"}),
             ("PUT", "/api/v1/solves/" + "0" * 64 + "/convergence", {"GET", "HEAD", "POST"}),
+            ("POST", "/api/v1/solves/" + "0" * 64 + "/events", {"GET", "HEAD"}),
         ):
             resp = client.request(method, path)
             assert resp.status_code == 405, (method, path, resp.status_code)
@@ -47,6 +48,7 @@ def test_null_bytes_methods_head_and_negative_zero(procs: Procs) -> None:
         }
         assert len(ids) == 1, ids
         assert Queue("sts-solves", connection=conn).count == 1
+        _head_of_the_event_stream(client, ids.pop())
         study = {
             "base": {"num_nodes": 20},
             "sweep": [{"field": "trunk_flexion_deg", "values": [-0.0, 0.0, 5]}],
@@ -57,6 +59,26 @@ def test_null_bytes_methods_head_and_negative_zero(procs: Procs) -> None:
         doc = client.get("/openapi.json").json()
         media = doc["paths"]["/api/v1/solves/{solve_id}/result.json"]["get"]["responses"]["200"]["content"]
         assert media["application/json"]["schema"]["type"] == "object"
+
+
+def _head_of_the_event_stream(client: httpx.Client, sid: str) -> None:
+    """HEAD answers as the GET would, without a body and without holding a stream open: the solve stays queued
+    (no worker), so a GET's stream would run for STS_SSE_MAX_DURATION_S."""
+    events = f"/api/v1/solves/{sid}/events"
+    t0 = time.monotonic()
+    head = client.head(events)
+    assert head.status_code == 200 and head.content == b"", (head.status_code, head.text[:200])
+    assert time.monotonic() - t0 < 5
+    with client.stream("GET", events) as get:
+        assert get.status_code == 200
+        assert (
+            head.headers["content-type"] == get.headers["content-type"] == "text/event-stream; charset=utf-8"
+        )
+        assert head.headers["cache-control"] == get.headers["cache-control"] == "no-cache"
+    # the connection is free at once: the server holds no stream for the HEAD
+    assert client.get("/api/v1/health", timeout=5).status_code == 200
+    unknown = client.head("/api/v1/solves/" + "0" * 64 + "/events")
+    assert unknown.status_code == 404 and unknown.content == b""
 
 
 def _held_for(port: int, payload: bytes, limit_s: float) -> tuple[float, bytes]:

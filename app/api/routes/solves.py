@@ -208,11 +208,23 @@ async def solve_events(solve_id: SolveIdPath, conn: RedisDep, settings: Settings
                 )
                 return
 
-    return StreamingResponse(
-        stream(),
-        media_type="text/event-stream",
-        headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"},
-    )
+    return StreamingResponse(stream(), media_type=_EVENTS_MEDIA_TYPE, headers=_EVENTS_HEADERS)
+
+
+_EVENTS_MEDIA_TYPE = "text/event-stream"
+_EVENTS_HEADERS = {"Cache-Control": "no-cache", "X-Accel-Buffering": "no"}
+
+
+@router.head("/{solve_id}/events", include_in_schema=False)
+async def solve_events_head(solve_id: SolveIdPath, conn: RedisDep) -> Response:
+    """HEAD of the event stream: the GET's status and headers, no stream held open (HeadAsGetMiddleware runs
+    other HEADs as GETs, but a GET here would stream until the solve ends). Left out of the OpenAPI document,
+    as HEAD is on every other GET route."""
+    if await run_in_threadpool(solves.state, conn, solve_id) is None:
+        raise _unknown(solve_id)
+    head = Response(media_type=_EVENTS_MEDIA_TYPE, headers=_EVENTS_HEADERS)
+    del head.headers["content-length"]  # the GET's length is not known in advance (it streams, chunked)
+    return head
 
 
 @router.get(
