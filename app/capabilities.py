@@ -88,23 +88,23 @@ def submit(conn: Redis, body: CapabilityCreate, settings: Settings, client: str)
     assert current is not None
     if current["status"] in ("finished", "queued", "started"):
         return current
-    admit(conn, client, settings, [cid])
-    job = _job(conn, cid)
-    if job is not None:
-        job.delete()
-    conn.delete(store.capability_progress_key(cid))
-    limit = probe_time_limit_s(settings)
-    Queue(settings.queue_name, connection=conn, serializer=JSONSerializer).enqueue_call(
-        store.CAPABILITY_TASK,
-        kwargs={"capability_id": cid, "definition": definition, "probe_time_limit_s": limit},
-        # every probe may use its whole limit, and its twin's (an assisted probe also solves the unassisted one)
-        timeout=int(body.max_probes * 2 * limit + settings.job_timeout_s),
-        result_ttl=settings.job_result_ttl_s,
-        failure_ttl=settings.job_failure_ttl_s,
-        retry=Retry(max=settings.job_retries) if settings.job_retries > 0 else None,
-        description=f"capability {definition['question']} {cid[:12]}",
-        job_id=cid,
-    )
+    with admit(conn, client, settings, [cid]):
+        job = _job(conn, cid)
+        if job is not None:
+            job.delete()
+        conn.delete(store.capability_progress_key(cid))
+        limit = probe_time_limit_s(settings)
+        Queue(settings.queue_name, connection=conn, serializer=JSONSerializer).enqueue_call(
+            store.CAPABILITY_TASK,
+            kwargs={"capability_id": cid, "definition": definition, "probe_time_limit_s": limit},
+            # every probe may use its whole limit, and its twin's (an assisted probe also solves the unassisted one)
+            timeout=int(body.max_probes * 2 * limit + settings.job_timeout_s),
+            result_ttl=settings.job_result_ttl_s,
+            failure_ttl=settings.job_failure_ttl_s,
+            retry=Retry(max=settings.job_retries) if settings.job_retries > 0 else None,
+            description=f"capability {definition['question']} {cid[:12]}",
+            job_id=cid,
+        )
     out = state(conn, cid)
     assert out is not None
     return out

@@ -3,9 +3,10 @@
 - STS_API_KEYS (comma-separated): when set, every /api/v1 route except /health needs one of the keys in the
   `X-API-Key` header; otherwise 401 problem+json. The pages and static files stay public (they hold no data; the
   browser sends the key with its API calls). Keys are compared in constant time.
-- STS_RATE_LIMIT_PER_MIN: submissions that are not cache hits, per client (its API key if it sent one, else its
-  address) per minute, counted in Redis (fixed one-minute window, INCR + EXPIRE in one MULTI) so every API
-  process shares the count; over the limit: 429 problem+json with Retry-After (seconds to the window's end).
+- Admission (`admit`) of every request that creates jobs, in one Redis script so that concurrent requests and API
+  processes cannot overshoot a limit: STS_RATE_LIMIT_PER_MIN, jobs per client (its configured API key, else its
+  address) per minute (fixed one-minute window; 429 with Retry-After, seconds to the window's end);
+  STS_CLIENT_MAX_QUEUED_JOBS, its jobs not yet ended (429); STS_MAX_QUEUED_JOBS, the service's backlog (503).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app.config import Settings, get_settings
 from app.errors import Problem
+from worker import store
 
 API_KEY_HEADER = "X-API-Key"
 SECURITY_SCHEME = {
@@ -83,113 +85,133 @@ def _window(now: float) -> tuple[int, int]:
     return window, max(1, int((window + 1) * 60 - now + 0.999))
 
 
-def check_rate_limit(
-    conn: Redis, client: str, settings: Settings, now: float | None = None, cost: int = 1
-) -> None:
-    """Count `cost` submissions for `client`; 429 with Retry-After when over STS_RATE_LIMIT_PER_MIN (0 = no
-    limit). A refused request is not counted (all or nothing: a study is charged its points at once or not)."""
-    limit = settings.rate_limit_per_min
-    if limit <= 0 or cost <= 0:
-        return
-    now = time.time() if now is None else now
-    window, retry_after = _window(now)
-    key = rate_limit_key(client, window)
-    pipe = conn.pipeline(transaction=True)
-    pipe.incrby(key, cost)
-    pipe.expire(key, 61)
-    count = int(cast("list[int]", pipe.execute())[0])
-    if count > limit:
-        conn.decrby(key, cost)
-        raise Problem(
-            429,
-            "Too many submissions",
-            f"at most {limit} new solves per minute per client; this request needs {cost}; retry in "
-            f"{retry_after} s (cache hits and GET requests are not limited)",
-            slug="rate-limited",
-            headers={"Retry-After": str(retry_after)},
-        )
+# Every check and every count of an admission in one script, so that Redis runs it alone: no two requests can both
+# see room for their jobs and then both add them (they overshot the global cap by about their own number).
+# KEYS: the queue, its deferred and scheduled registries, the reservations (store.ADMITTING_KEY), the client's rate
+# window and pending set. ARGV: rate limit, client cap, global cap, reservation hold (s), pending-set TTL (s), RQ's
+# job key prefix, then the job ids. Answers {0} when admitted, else {1, waiting} (global cap), {2, used} (rate),
+# {3, the client's jobs not ended} (client cap); a refusal changes nothing.
+_ADMIT_LUA = """
+local rate, cap, cap_all = tonumber(ARGV[1]), tonumber(ARGV[2]), tonumber(ARGV[3])
+local hold_s, pending_ttl_s, job_prefix = tonumber(ARGV[4]), tonumber(ARGV[5]), ARGV[6]
+local first, n = 7, #ARGV - 6
+local t = redis.call('TIME')
+local now = tonumber(t[1]) + tonumber(t[2]) / 1e6
+-- a request that died between admission and enqueue: its reservation lapses
+redis.call('ZREMRANGEBYSCORE', KEYS[4], '-inf', now)
+if cap_all > 0 then
+  local waiting = redis.call('LLEN', KEYS[1]) + redis.call('ZCARD', KEYS[2]) + redis.call('ZCARD', KEYS[3])
+    + redis.call('ZCARD', KEYS[4])
+  if waiting + n > cap_all then return {1, waiting} end
+end
+if rate > 0 then
+  local used = tonumber(redis.call('GET', KEYS[5]) or '0')
+  if used + n > rate then return {2, used} end
+end
+if cap > 0 then
+  local ended = {finished = true, failed = true, stopped = true, canceled = true}
+  for _, m in ipairs(redis.call('ZRANGE', KEYS[6], 0, -1)) do
+    -- a reserved id has no job yet (or an old ended one): it is being queued, not ended
+    if not redis.call('ZSCORE', KEYS[4], m) then
+      local st = redis.call('HGET', job_prefix .. m, 'status')
+      if (not st) or ended[st] then redis.call('ZREM', KEYS[6], m) end
+    end
+  end
+  local mine, new = redis.call('ZCARD', KEYS[6]), 0
+  for i = first, #ARGV do
+    if not redis.call('ZSCORE', KEYS[6], ARGV[i]) then new = new + 1 end
+  end
+  if mine + new > cap then return {3, mine} end
+  for i = first, #ARGV do redis.call('ZADD', KEYS[6], now, ARGV[i]) end
+  redis.call('EXPIRE', KEYS[6], pending_ttl_s)
+end
+if rate > 0 then
+  redis.call('INCRBY', KEYS[5], n)
+  redis.call('EXPIRE', KEYS[5], 61)
+end
+for i = first, #ARGV do redis.call('ZADD', KEYS[4], now + hold_s, ARGV[i]) end
+return {0}
+"""
+# How long an admitted job may take to be queued before its reservation lapses (a request that died meanwhile).
+ADMISSION_HOLD_S = 60
 
 
-_ENDED = {b"finished", b"failed", b"stopped", b"canceled"}
+class Admission:
+    """Admitted jobs, counted in the global backlog as reserved until they are queued (then RQ's queue and
+    registries count them). `with admit(...): <enqueue>` releases the reservation on leaving, queued or not."""
+
+    def __init__(self, conn: Redis, ids: list[str]) -> None:
+        self.conn, self.ids = conn, ids
+
+    def __enter__(self) -> Admission:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+    def release(self) -> None:
+        if self.ids:
+            # Queued jobs count in the queue, deferred or scheduled registry from now on, and jobs that failed to
+            # be queued never will; either way the reservation goes (or lapses after ADMISSION_HOLD_S).
+            self.conn.zrem(store.ADMITTING_KEY, *self.ids)
+            self.ids = []
 
 
-def _prune_pending(conn: Redis, client: str) -> None:
-    """Drop from the client's pending set every job that has ended (or whose record is gone)."""
-    key = pending_key(client)
-    members = cast("list[bytes]", conn.zrange(key, 0, -1))
-    if not members:
-        return
-    pipe = conn.pipeline(transaction=False)
-    for m in members:
-        pipe.hget(Job.key_for(m.decode()), "status")
-    statuses = cast("list[bytes | None]", pipe.execute())
-    done = [m for m, st in zip(members, statuses, strict=True) if st is None or st in _ENDED]
-    if done:
-        conn.zrem(key, *done)
+def admit(
+    conn: Redis, client: str, settings: Settings, ids: list[str], now: float | None = None
+) -> Admission:
+    """Admit work that creates the jobs `ids` for `client`, all or nothing, in one step (a Redis script), before
+    anything is queued:
 
-
-def backlog(conn: Redis, settings: Settings) -> int:
-    """Jobs waiting to run: the queue and RQ's deferred (waiting for a seed) and scheduled registries."""
-    q = Queue(settings.queue_name, connection=conn, serializer=JSONSerializer)
-    pipe = conn.pipeline(transaction=False)
-    pipe.llen(q.key)
-    pipe.zcard(q.deferred_job_registry.key)
-    pipe.zcard(q.scheduled_job_registry.key)
-    queued, deferred, scheduled = (int(x) for x in cast("list[int]", pipe.execute()))
-    return queued + deferred + scheduled
-
-
-def admit(conn: Redis, client: str, settings: Settings, ids: list[str], now: float | None = None) -> None:
-    """Admit work that creates the jobs `ids` for `client`, all or nothing, before anything is queued:
-
-    - 503 with Retry-After when the whole service's backlog (queued, deferred, scheduled) would pass
-      STS_MAX_QUEUED_JOBS;
+    - 503 with Retry-After when the whole service's backlog (queued, deferred, scheduled, and admitted jobs not yet
+      queued) would pass STS_MAX_QUEUED_JOBS;
     - 429 with Retry-After when the client's rate (STS_RATE_LIMIT_PER_MIN, counted per job) or its own jobs not
       yet ended (STS_CLIENT_MAX_QUEUED_JOBS) would pass their limits.
 
-    A refusal leaves no trace (nothing counted, nothing reserved)."""
+    A refusal leaves no trace (nothing counted, nothing reserved). The answer holds the jobs' reservation: queue
+    them inside `with admit(...):`."""
+    ids = list(dict.fromkeys(ids))
+    if not ids:
+        return Admission(conn, [])
     n = len(ids)
-    if n == 0:
-        return
-    retry = settings.unavailable_retry_after_s
-    cap_all = settings.max_queued_jobs
-    if cap_all > 0:
-        waiting = backlog(conn, settings)
-        if waiting + n > cap_all:
-            raise Problem(
-                503,
-                "Service busy",
-                f"the service has {waiting} solves waiting (at most {cap_all}); this request adds {n}; "
-                f"retry in {retry} s",
-                slug="busy",
-                headers={"Retry-After": str(retry)},
-            )
-    check_rate_limit(conn, client, settings, now=now, cost=n)
-    cap = settings.client_max_queued_jobs
-    if cap <= 0:
-        return
-    _prune_pending(conn, client)
-    key = pending_key(client)
     stamp = time.time() if now is None else now
-    pipe = conn.pipeline(transaction=True)
-    pipe.zadd(key, dict.fromkeys(ids, stamp))
-    pipe.zcard(key)
-    pipe.expire(key, settings.job_timeout_s * 4)
-    count = int(cast("list[int]", pipe.execute())[1])
-    if count > cap:
-        conn.zrem(key, *ids)
-        limit = settings.rate_limit_per_min
-        if limit > 0:  # give the rate back: the request was refused whole
-            conn.decrby(rate_limit_key(client, _window(stamp)[0]), n)
-        mine = count - n
-        raise Problem(
-            429,
-            "Too much queued work",
-            f"this client has {mine} solves queued or running (at most {cap}); this request adds {n}; "
-            f"retry when some have finished (in {retry} s or later)",
-            slug="queue-cap",
-            headers={"Retry-After": str(retry)},
-        )
+    window, retry_rate = _window(stamp)
+    q = Queue(settings.queue_name, connection=conn, serializer=JSONSerializer)
+    script = conn.register_script(_ADMIT_LUA)
+    keys = [
+        q.key,
+        q.deferred_job_registry.key,
+        q.scheduled_job_registry.key,
+        store.ADMITTING_KEY,
+        rate_limit_key(client, window),
+        pending_key(client),
+    ]
+    limit, cap, cap_all = (
+        settings.rate_limit_per_min,
+        settings.client_max_queued_jobs,
+        settings.max_queued_jobs,
+    )
+    hold: list[str | int] = [ADMISSION_HOLD_S, settings.job_timeout_s * 4, Job.redis_job_namespace_prefix]
+    args = [limit, cap, cap_all, *hold, *ids]
+    code, *found = (int(x) for x in cast("list[int]", script(keys=keys, args=args)))
+    if code == 0:
+        return Admission(conn, ids)
+    retry, (found_n,) = settings.unavailable_retry_after_s, found
+    refusals = {
+        1: (503, "Service busy", "busy", retry, f"the service has {found_n} solves waiting (at most {cap_all})"),
+        2: (429, "Too many submissions", "rate-limited", retry_rate, f"at most {limit} new solves per minute per "
+            f"client (cache hits and GET requests are not limited)"),
+        3: (429, "Too much queued work", "queue-cap", retry, f"this client has {found_n} solves queued or running "
+            f"(at most {cap}); some must finish first"),
+    }  # fmt: skip
+    status, title, slug, retry_after, why = refusals[code]
+    raise Problem(
+        status,
+        title,
+        f"{why}; this request adds {n}; retry in {retry_after} s",
+        slug=slug,
+        headers={"Retry-After": str(retry_after)},
+    )
 
 
 class SecurityHeadersMiddleware:

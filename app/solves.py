@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import re
 from collections.abc import Callable
+from contextlib import AbstractContextManager
 from dataclasses import dataclass
 from typing import Any
 
@@ -226,23 +227,32 @@ def submit(
     conn: Redis,
     scenario: ScenarioCreate,
     settings: Settings,
-    on_miss: Callable[[list[str]], None] | None = None,
+    on_miss: Callable[[list[str]], AbstractContextManager[object]] | None = None,
     seed_id: str | None = None,
 ) -> tuple[bool, SolveState]:
     """(cache_hit, state). Enqueues at most one job per id, however many submit at once.
 
-    `on_miss([id])` is called before a job is created (admission: the rate limit and the caps; it may raise); a
-    submission that joins a job already queued or running creates no work and is not charged. With `seed_id`
-    the solve starts from that finished (or still running) solve's optimum, under its own id."""
+    `on_miss([id])` is called before a job is created (admission: the rate limit and the caps; it may raise) and
+    the job is queued inside the context it answers (`app.security.admit` holds the job's place in the backlog
+    until then); a submission that joins a job already queued or running creates no work and is not charged.
+    With `seed_id` the solve starts from that finished (or still running) solve's optimum, under its own id."""
     sid = solve_id_of(scenario, seed_id)
     raw, progress = store.read_result_and_progress(conn, sid)
     if raw is not None:
         return True, SolveState(sid, "finished", progress=progress, result_raw=raw)
-    if on_miss is not None:
-        current = state(conn, sid)
-        if current is not None and current.status in ("queued", "started", "finished"):
-            return current.status == "finished", current
-        on_miss([sid])
+    if on_miss is None:
+        return _create(conn, scenario, sid, settings, seed_id)
+    current = state(conn, sid)
+    if current is not None and current.status in ("queued", "started", "finished"):
+        return current.status == "finished", current
+    with on_miss([sid]):
+        return _create(conn, scenario, sid, settings, seed_id)
+
+
+def _create(
+    conn: Redis, scenario: ScenarioCreate, sid: str, settings: Settings, seed_id: str | None
+) -> tuple[bool, SolveState]:
+    """Queue the job of `sid`, or join the one there is (requeueing it once when it failed)."""
     queue = queue_for(conn, settings)
     try:
         if store.read_failure(conn, sid) is not None and _fetch_job(conn, sid) is None:

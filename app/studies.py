@@ -258,7 +258,6 @@ def create(conn: Redis, body: StudyCreate, settings: Settings, client: str) -> d
         parent = parents[i]
         own = p.scenarios[i].scenario_id()
         ids[i] = own if parent is None else store.seeded_solve_id(own, ids[parent])
-    admit(conn, client, settings, [sid for sid in ids if solves.needs_job(conn, sid)])
     record: dict[str, Any] = {
         "id": p.id,
         "label": None,
@@ -272,12 +271,13 @@ def create(conn: Redis, body: StudyCreate, settings: Settings, client: str) -> d
         "created_s": time.time(),
     }
     ttl = settings.result_ttl_s or None
-    if not conn.set(study_key(p.id), store.dumps(record), nx=True, ex=ttl) and ttl:
-        conn.expire(study_key(p.id), ttl)
-    stored = load(conn, p.id) or record
-    for i in submission_order(parents):
-        pt = stored["points"][i]
-        solves.submit(conn, p.scenarios[i], settings, seed_id=pt.get("seed_id"))
+    with admit(conn, client, settings, [sid for sid in ids if solves.needs_job(conn, sid)]):
+        if not conn.set(study_key(p.id), store.dumps(record), nx=True, ex=ttl) and ttl:
+            conn.expire(study_key(p.id), ttl)
+        stored = load(conn, p.id) or record
+        for i in submission_order(parents):
+            pt = stored["points"][i]
+            solves.submit(conn, p.scenarios[i], settings, seed_id=pt.get("seed_id"))
     labels.remember(conn, client, labels.STUDY, {p.id: p.label}, settings.result_ttl_s)
     labels.remember(
         conn,

@@ -14,6 +14,7 @@ This module imports nothing but redis and the standard library, so the web proce
 | `sts:label:{client}:{kind}:{id}` | a client's label of a solve or study      | STS_RESULT_TTL_S               |
 | `sts:pending:{client}`  | jobs a client's work created, not yet ended (cap)    | 4 x job timeout                |
 | `sts:ratelimit:{client}:{minute}` | solves admitted in that minute         | 61 s                           |
+| `sts:admitting`         | jobs admitted, not yet queued (id -> lapses at) | none (never evicted); members 60 s |
 | RQ's own keys           | queue `rq:queue:{QUEUE_NAME}`, job `rq:job:{id}`     | RQ's result/failure TTLs       |
 """
 
@@ -34,6 +35,9 @@ SENSITIVITY_TASK = "worker.sensitivity.run_sensitivity"
 
 
 RUNS_KEY = f"{PREFIX}:runs"
+# Jobs admitted by the API and not yet queued (app/security.py admit): the global backlog cap counts them with the
+# queue and RQ's registries. No TTL, so that volatile-lru never evicts a reservation; each member lapses by its score.
+ADMITTING_KEY = f"{PREFIX}:admitting"
 # How long a result (and its seed, labels and study records) is kept: 30 days. Results are a cache that can be
 # rebuilt (the same scenario solves to the same answer), so they carry a TTL and Redis (maxmemory-policy
 # volatile-lru) may evict them earlier under memory pressure; the queue and queued jobs carry none and are never

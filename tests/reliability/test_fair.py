@@ -55,7 +55,7 @@ def test_rotating_unconfigured_keys_hits_the_limit_on_every_route_that_creates_w
         )
         assert study.status_code == 429, study.text
         assert study.headers["content-type"] == "application/problem+json" and study.headers["Retry-After"]
-        assert "needs 10" in study.json()["detail"]
+        assert "adds 10" in study.json()["detail"]
         assert not list(conn.scan_iter("sts:study:*"))
         assert Queue("sts-solves", connection=conn).count == queued
         # sensitivity and convergence create work too

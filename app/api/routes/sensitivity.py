@@ -159,21 +159,23 @@ def post_sensitivity(
     if st["status"] == "finished":
         return JSONResponse(_body(sid, st, OUTPUTS[1]), status_code=200)
     if st["status"] in ("none", "failed"):
-        admit(conn, client, settings, [store.sensitivity_job_id(plain)])  # rate limit and caps: 429/503
-        if st["status"] == "failed":
-            Job.fetch(store.sensitivity_job_id(plain), connection=conn, serializer=JSONSerializer).delete()
-        try:
-            solves.queue_for(conn, settings).enqueue_call(
-                store.SENSITIVITY_TASK,
-                kwargs={"scenario": scenario, "time_limit_s": settings.solver_time_limit_s},
-                timeout=settings.job_timeout_s,
-                result_ttl=settings.job_result_ttl_s,
-                failure_ttl=settings.job_failure_ttl_s,
-                job_id=store.sensitivity_job_id(plain),
-                unique=True,
-            )
-        except DuplicateJobError:
-            pass  # another client asked first: one computation
+        with admit(conn, client, settings, [store.sensitivity_job_id(plain)]):  # rate limit and caps: 429/503
+            if st["status"] == "failed":
+                Job.fetch(
+                    store.sensitivity_job_id(plain), connection=conn, serializer=JSONSerializer
+                ).delete()
+            try:
+                solves.queue_for(conn, settings).enqueue_call(
+                    store.SENSITIVITY_TASK,
+                    kwargs={"scenario": scenario, "time_limit_s": settings.solver_time_limit_s},
+                    timeout=settings.job_timeout_s,
+                    result_ttl=settings.job_result_ttl_s,
+                    failure_ttl=settings.job_failure_ttl_s,
+                    job_id=store.sensitivity_job_id(plain),
+                    unique=True,
+                )
+            except DuplicateJobError:
+                pass  # another client asked first: one computation
         st = {"status": "queued"}
     location = f"{solves.API_PREFIX}/solves/{sid}/sensitivity"
     return JSONResponse(
