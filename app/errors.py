@@ -82,7 +82,7 @@ def _json_safe(v: Any) -> Any:
 
 # A validator message that opens with the dotted place it is about ("assist_profile.knee.points.2 = ...",
 # "assist_knee_pct = 30 and ...", "sweep: ..."): that place is the error's field, finer than pydantic's loc.
-_LEADING_FIELD = re.compile(r"([a-z_][a-z0-9_]*(?:\.[A-Za-z0-9_]+)*)(?=:| =| is | must )")
+_LEADING_FIELD = re.compile(r"([a-z_][A-Za-z0-9_]*(?:\.[A-Za-z0-9_]+)*)(?=:| =| is | must )")
 
 
 def _finer_field(field: str, msg: str) -> str:

@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 from app.literature import PEAK_EXTENSOR_PER_LEG, SEAT_OFF_PCT
+from solver.strength import STRENGTH_FIELDS, peak_extensor_Nm
 
 WORDING = {
     "hardest": (
@@ -65,6 +66,14 @@ WORDING = {
         "{lo:.2f} to {hi:.2f} m forward of the ankle."
     ),
     "assist": "The device at the {joint} takes {value:.0f} % off the person's peak {joint} torque.",
+    "strength": "Strength used: {knee}; {hip}.",
+    "strength_measured": (
+        "the {joint} as measured, {torque:g} N·m per leg at {angle:g} deg of flexion, which is {peak:.0f} N·m for "
+        "both legs at its strongest angle (cosine torque-angle relationship, after Anderson et al. 2007)"
+    ),
+    "strength_pct": "the {joint} at {pct:g} % of a healthy adult's strength",
+    "strength_healthy": "the {joint} at a healthy adult's strength",
+    "strength_limit": ", an extensor limit of {limit:.0f} N·m for both legs",
     "cmp_range": "{what} ranges from {lo} ({lo_label}) to {hi} ({hi_label}).",
     "cmp_same": "{what} is {value} in every solve.",
     "cmp_hardest": "The joint that works hardest differs: {which}.",
@@ -195,6 +204,30 @@ def _assist(result: dict[str, Any]) -> list[str]:
     return [WORDING["assist"].format(joint=j, value=red[j]) for j in kinds if j in red]
 
 
+def _strength_part(result: dict[str, Any], joint: str) -> str:
+    scenario = result.get("scenario") or {}
+    torque_field, angle_field = STRENGTH_FIELDS[joint]
+    torque, angle = scenario.get(torque_field), scenario.get(angle_field)
+    pct = scenario.get("knee_strength_pct", 100.0) if joint == "knee" else 100.0
+    if torque is not None and angle is not None:
+        peak = peak_extensor_Nm(joint, float(torque), float(angle))
+        text = WORDING["strength_measured"].format(joint=joint, torque=torque, angle=angle, peak=peak)
+    elif pct != 100.0:
+        text = WORDING["strength_pct"].format(joint=joint, pct=pct)
+    else:
+        text = WORDING["strength_healthy"].format(joint=joint)
+    limits = (result.get("torque_limits_Nm") or {}).get(joint)
+    if limits and torque is None:  # a measured strength already says its bound
+        text += WORDING["strength_limit"].format(limit=limits["max_Nm"])
+    return text
+
+
+def _strength(result: dict[str, Any]) -> str:
+    """Which strength the solve used, at the knee and the hip: measured (and what the model made of it), a share of
+    a healthy adult's, or a healthy adult's."""
+    return WORDING["strength"].format(knee=_strength_part(result, "knee"), hip=_strength_part(result, "hip"))
+
+
 def solve_summary(result: dict[str, Any]) -> dict[str, Any]:
     """Sentences (in reading order) and the numbers they were made from."""
     peaks = {j: _peak(result, j) for j in LEG_JOINTS}
@@ -204,6 +237,7 @@ def solve_summary(result: dict[str, Any]) -> dict[str, Any]:
     sentences += [s for s in (_literature(result, "knee"), _literature(result, "hip")) if s]
     sentences.append(_seat_off(result))
     sentences += [s for s in (_knee_flexor_early(result),) if s]
+    sentences.append(_strength(result))
     sentences += _limits(result)
     sentences += _assist(result)
     sentences += [s for s in (_balance(result),) if s]

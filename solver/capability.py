@@ -30,7 +30,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 from solver.scenario import RANGES, Scenario
 
@@ -83,7 +83,13 @@ class Outcome:
     cached: bool = False
 
 
-Evaluate = Callable[[Scenario, Any], Outcome]
+class Evaluate(Protocol):
+    """Solve one probe (`seed`: a neighbour's optimum to start from, or None). `unassisted_fails`: the probe is
+    assisted and the caller knows its unassisted twin cannot rise, so the solve skips that comparison."""
+
+    def __call__(self, scenario: Scenario, seed: Any, *, unassisted_fails: bool = False) -> Outcome: ...
+
+
 ProgressFn = Callable[[dict[str, Any]], None]
 
 
@@ -97,11 +103,13 @@ def solve_in_process(time_limit_s: float = DEFAULT_PROBE_TIME_LIMIT_S) -> Evalua
     from solver.api import WarmSeed, solve
     from solver.exceptions import SolveFailed
 
-    def evaluate(scenario: Scenario, seed: Any) -> Outcome:
+    def evaluate(scenario: Scenario, seed: Any, *, unassisted_fails: bool = False) -> Outcome:
         t0 = time.perf_counter()
         sid = scenario.scenario_id()
         try:
-            solution = solve(scenario, time_limit_s=time_limit_s, seed=seed)
+            solution = solve(
+                scenario, time_limit_s=time_limit_s, seed=seed, unassisted_fails=unassisted_fails
+            )
         except SolveFailed as exc:
             return Outcome(verdict_of(exc.kind), sid, failure=exc.as_dict(), wall_s=time.perf_counter() - t0)
         return Outcome(
@@ -127,13 +135,19 @@ class Search:
     probes: list[dict[str, Any]] = field(default_factory=list)
     outcomes: dict[float, Outcome] = field(default_factory=dict)
     t0: float = field(default_factory=time.perf_counter)
+    # set once the unassisted scenario has failed (a least-assistance search's low end): assisted probes then skip
+    # re-solving it for their comparison, which cost as much as an infeasible probe each time
+    unassisted_fails: bool = False
 
     def run(self, value: float, scenario: Scenario, seed: Any = None, role: str = "bisection") -> Outcome:
         if value in self.outcomes:
             return self.outcomes[value]
         if len(self.probes) >= self.max_probes:
             raise _OutOfProbes
-        out = self.evaluate(scenario, seed)
+        if self.unassisted_fails and scenario.assisted:
+            out = self.evaluate(scenario, seed, unassisted_fails=True)
+        else:
+            out = self.evaluate(scenario, seed)
         self.outcomes[value] = out
         self.probes.append(_probe_record(value, role, out, scenario, seed is not None))
         if self.progress is not None:
@@ -448,6 +462,8 @@ def least_assistance(
 
         grid = _grid(0.0, float(RANGES["assist_knee_pct"][1]), ASSIST_STEP_PCT)
         what = f"share at the {' and the '.join(names)}"
+    # the low end first: every assisted probe's unassisted twin is this scenario, solved once
+    search.unassisted_fails = search.run(grid[0], make(grid[0]), role="low end").verdict != "can_rise"
     found = _smallest_feasible(search, grid, make, warm=True)
     answer = found["answer"]
     if answer is None:
@@ -541,7 +557,7 @@ def best_duration(
     found = {
         "answer": answer,
         "bracket": [round(a, 3), round(b, 3)],
-        "certain": not uncertain,
+        "certain": not uncertain and not exhausted,
         "exhausted": exhausted,
     }
     text = (

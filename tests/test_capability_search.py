@@ -40,10 +40,12 @@ def fake(
 ):
     """Feasible iff scenario.<field> >= threshold; values in budget_fails answer not_found_in_budget."""
     calls: list[float] = []
+    twins: list[bool] = []  # per call: was the probe told its unassisted twin fails
 
-    def evaluate(scenario: Scenario, seed: object) -> Outcome:
+    def evaluate(scenario: Scenario, seed: object, *, unassisted_fails: bool = False) -> Outcome:
         v = getattr(scenario, field)
         calls.append(v)
+        twins.append(unassisted_fails)
         sid = scenario.scenario_id()
         if v in budget_fails:
             return Outcome(
@@ -56,6 +58,7 @@ def fake(
         )
 
     evaluate.calls = calls  # type: ignore[attr-defined]
+    evaluate.twins = twins  # type: ignore[attr-defined]
     return evaluate
 
 
@@ -123,6 +126,8 @@ def test_least_assistance_share_and_the_actuator_at_it():
     assert spec["peak_power_W"] == pytest.approx(37.0 * math.radians(90.0), rel=1e-3)
     # warm starts along the assistance: every bisection probe after a feasible one was seeded
     assert any(p["warm_started"] for p in out["probes"])
+    # the unassisted scenario (share 0) failed as the first probe: no assisted probe re-solves it as its twin
+    assert ev.calls[0] == 0.0 and ev.twins == [False] + [True] * (len(ev.calls) - 1)
 
 
 def test_least_assistance_zero_when_no_help_is_needed():
@@ -135,7 +140,7 @@ def test_least_profile_scale():
     profile = {"knee": {"points": [[0, 0], [50, 40], [100, 0]], "limit_Nm": 200}}
     seen = []
 
-    def ev(scenario, seed):
+    def ev(scenario, seed, *, unassisted_fails=False):
         peak = 0.0 if scenario.assist_profile is None else scenario.assist_profile.knee.points[1][1]
         seen.append(peak)
         sid = scenario.scenario_id()

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
 import re
 
 import pytest
 
 from app.literature import PEAK_EXTENSOR_PER_LEG
 from app.summary import WORDING, compare_summary, solve_summary, torque_at_limits
+from solver.strength import peak_extensor_Nm
 from tests.fake_result import fake_result
 
 
@@ -85,3 +87,21 @@ def test_a_comparison_says_how_the_solves_differ_with_their_labels():
     assert [s["label"] for s in out["solves"]] == ["slow <b>", "fast"]
     assert all(_worded(s) for s in out["across"])
     assert compare_summary([slow])["across"] == []
+
+
+def test_the_strength_used_is_named_measured_as_a_share_or_healthy():
+    res = fake_result()
+    res["torque_limits_Nm"] = {j: {"max_Nm": 300.0, "min_Nm": -100.0} for j in ("ankle", "knee", "hip")}
+    healthy = next(s for s in solve_summary(res)["sentences"] if s.startswith("Strength used:"))
+    assert healthy == (
+        "Strength used: the knee at a healthy adult's strength, an extensor limit of 300 N·m for both legs; the hip "
+        "at a healthy adult's strength, an extensor limit of 300 N·m for both legs."
+    )
+    res["scenario"].update(knee_strength_pct=40.0, hip_extensor_torque_Nm=60.0, hip_measured_angle_deg=30.0)
+    text = next(s for s in solve_summary(res)["sentences"] if s.startswith("Strength used:"))
+    assert "the knee at 40 % of a healthy adult's strength, an extensor limit of 300 N·m" in text
+    # the hip's reading mapped as the solver maps it (solver/strength.py): 2 x 60 / cos(0.7 x 40 deg)
+    peak = peak_extensor_Nm("hip", 60, 30)
+    assert f"the hip as measured, 60 N·m per leg at 30 deg of flexion, which is {peak:.0f} N·m" in text
+    assert f"{2 * 60 / math.cos(math.radians(0.7 * 40)):.0f} N·m for both legs at its strongest angle" in text
+    assert _worded(text)

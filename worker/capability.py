@@ -31,7 +31,7 @@ def cached_evaluate(conn: Any, settings: WorkerSettings, time_limit_s: float) ->
     from solver.api import WarmSeed, solve
     from solver.exceptions import SolveFailed
 
-    def evaluate(scenario: Scenario, seed: Any) -> Outcome:
+    def evaluate(scenario: Scenario, seed: Any, *, unassisted_fails: bool = False) -> Outcome:
         t0 = time.perf_counter()
         sid = scenario.scenario_id()
         seed_id, warm = seed if seed is not None else (None, None)
@@ -53,7 +53,9 @@ def cached_evaluate(conn: Any, settings: WorkerSettings, time_limit_s: float) ->
             return Outcome(verdict_of(str(failure.get("kind"))), ids[-1], failure=failure, cached=True)
         target = ids[-1]
         try:
-            solution = solve(scenario, time_limit_s=time_limit_s, seed=warm)
+            solution = solve(
+                scenario, time_limit_s=time_limit_s, seed=warm, unassisted_fails=unassisted_fails
+            )
         except SolveFailed as exc:
             store.write_failure(conn, target, exc.as_dict(), settings.failure_ttl_s)
             return Outcome(

@@ -13,6 +13,12 @@ export const GROUPS = [
     note: "Feet set back (a larger shank inclination) bring the body over the feet sooner." },
   { id: "knee", title: "Knee", fields: ["knee_effort_weight", "knee_strength_pct"],
     note: "A weak knee: raise the effort weight (knee torque costs more) or lower the strength (a cap on it)." },
+  { id: "strength", title: "Measured strength", collapsed: true,
+    fields: ["knee_extensor_torque_Nm", "knee_measured_angle_deg", "hip_extensor_torque_Nm", "hip_measured_angle_deg"],
+    note: "A dynamometer's peak isometric extensor torque, per leg, with the joint's flexion when it was measured "
+      + "(each torque needs its angle). It sets that joint's strength in the model, scaled to the joint's best angle "
+      + "by a cosine torque-angle relationship (after Anderson et al. 2007); a measured knee replaces Knee strength "
+      + "(leave that at 100 %). Empty: not measured, a healthy adult's strength." },
   { id: "trunk", title: "Trunk", fields: ["trunk_flexion_deg"] },
   { id: "patient", title: "Patient", fields: ["body_mass_kg", "body_height_m"] },
   { id: "assist", title: "Assistive device", fields: ["assist_knee_pct", "assist_hip_pct"], collapsed: true, profile: true,
@@ -23,7 +29,11 @@ export const GROUPS = [
 ];
 
 // What an empty field means where the server's default is null and it is not a body field.
-const NULL_MEANS = { shank_angle_deg: "the model's own (physical 10 deg, paper 0 deg)" };
+const NULL_MEANS = {
+  shank_angle_deg: "the model's own (physical 10 deg, paper 0 deg)",
+  knee_extensor_torque_Nm: "not measured", knee_measured_angle_deg: "not measured",
+  hip_extensor_torque_Nm: "not measured", hip_measured_angle_deg: "not measured",
+};
 
 let NAMES = {};
 

@@ -150,7 +150,7 @@ async function main() {
   const table = await loadFields();
   await loadNames();
   fields = table.fields.filter((f) => f.type !== "text");
-  $("sweep-field").replaceChildren(...fields.map((f) => el("option", { value: f.name, text: `${friendly(f.name)} (${f.name})` })));
+  $("sweep-field").replaceChildren(...fields.filter((f) => f.sweepable).map((f) => el("option", { value: f.name, text: `${friendly(f.name)} (${f.name})` })));
   base = new FieldGroups($("base-groups"), table, { prefix: "b", only: fields.map((f) => f.name) });
   base.fill({ num_nodes: 50 });
   $("sweep-field").value = "seat_height_pct";

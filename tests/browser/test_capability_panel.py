@@ -29,3 +29,50 @@ def test_the_panel_answers_the_lowest_seat(page, app_server, screenshots):
     assert "Answered with" in page.inner_text("#cap-status")
     page.locator("#capability").screenshot(path=str(screenshots / "capability_panel.png"))
     assert not page.errors, page.errors
+
+
+def _ask_in_the_panel(page, question: str, max_probes: int) -> dict:
+    """Ask `question` from the panel; returns the payload it posted."""
+    page.select_option("#cap-question", question)
+    page.fill("#cap-max-probes", str(max_probes))
+    with page.expect_request(lambda r: r.url.endswith("/api/v1/capabilities") and r.method == "POST") as req:
+        page.click("#cap-ask")
+    page.wait_for_selector("#capability[data-state='finished']", timeout=240_000)
+    return req.value.post_data_json
+
+
+def _answered(app_server, payload: dict) -> dict:
+    """The same question through the API: the same id, answered already (the panel's search)."""
+    with httpx.Client(base_url=app_server.base_url, timeout=30) as c:
+        answer = c.post("/api/v1/capabilities", json=payload).json()
+    assert answer["status"] == "finished", answer
+    return answer["result"]
+
+
+def test_the_panel_answers_the_least_effortful_duration(page, app_server, screenshots):
+    page.goto("/")
+    page.wait_for_selector("body[data-ready='form']")
+    page.locator("#group-advanced summary").click()
+    page.fill("#f-num_nodes", str(NODES))
+    assert page.locator("#cap-device").is_hidden()  # a duration question has no device
+    sent = _ask_in_the_panel(page, "least_effort", 5)
+    assert (sent["question"], sent["goal"], sent["max_probes"]) == ("best_duration", "least_effort", 5)
+    assert "joints" not in sent and "profile" not in sent and sent["base"]["num_nodes"] == NODES
+    result = _answered(app_server, sent)
+    text = page.inner_text("#cap-answer")
+    assert result["goal"] == "least_effort" and result["answer_text"].startswith("the least effortful rise takes")
+    assert result["answer_text"][1:] in text
+    assert f"takes {result['best_duration_s']:g} s" in text
+    # the plot: each probe's effort over its duration, the answer the least of them
+    plotted = page.eval_on_selector("#cap-plot", "gd => ({x: gd.data[0].x, y: gd.data[0].y})")
+    assert plotted["x"] == [p["value"] for p in result["probes"]]
+    effort = {p["value"]: p["person_effort_N2m2s"] for p in result["probes"] if p["verdict"] == "can_rise"}
+    assert [plotted["y"][i] for i, p in enumerate(result["probes"]) if p["verdict"] == "can_rise"] == list(
+        effort.values())
+    assert result["best_duration_s"] == min(effort, key=effort.get)
+    assert page.locator("#cap-plot .point").count() == len(result["probes"]) <= 5
+    # five probes cannot narrow the golden section to 0.05 s: the answer says it is not certain
+    assert result["probes_exhausted"] is True and result["certain"] is False
+    assert "Not certain" in text
+    page.locator("#capability").screenshot(path=str(screenshots / "capability_least_effort.png"))
+    assert not page.errors, page.errors

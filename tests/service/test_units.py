@@ -73,14 +73,18 @@ def test_field_errors_name_the_finest_place_and_booleans_say_what_is_allowed():
 
     nested = "assist_profile.knee.points.1 = [100, 300]: torque_Nm 300 is outside the allowed range -200 to 200 N m"
     conflict = "assist_knee_pct = 30 and assist_profile.knee both assist the knee; set one of them"
+    pair = "knee_extensor_torque_Nm = 100 needs knee_measured_angle_deg: ... (knee_measured_angle_deg: 0 to 120 deg)"
     errs = field_errors(
         [
             {"loc": ("body", "assist_profile"), "type": "value_error", "input": {}, "msg": f"Value error, {nested}"},
             {"loc": ("body",), "type": "value_error", "input": {}, "msg": f"Value error, {conflict}"},
+            {"loc": ("body",), "type": "value_error", "input": {}, "msg": f"Value error, {pair}"},
             {"loc": ("body", "warm_start"), "type": "bool_type", "input": "yes", "msg": "Input should be ..."},
             {"loc": ("body", "sweep", 0), "type": "value_error", "input": {}, "msg": "Value error, duration_s: x"},
         ]
     )
-    assert [e["field"] for e in errs] == ["assist_profile.knee.points.1", "assist_knee_pct", "warm_start", "sweep.0"]
+    # a unit in the name (knee_extensor_torque_Nm) is still the field: the form shows the message at its input
+    assert [e["field"] for e in errs] == ["assist_profile.knee.points.1", "assist_knee_pct", "knee_extensor_torque_Nm",
+                                          "warm_start", "sweep.0"]
     assert errs[0]["message"] == nested and errs[1]["message"] == conflict
-    assert errs[2]["message"] == 'warm_start must be true or false, got "yes"'
+    assert errs[3]["message"] == 'warm_start must be true or false, got "yes"'

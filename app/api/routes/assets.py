@@ -22,6 +22,7 @@ from fastapi.responses import Response
 
 from app import names
 from app.errors import Problem
+from app.study_schemas import SweepField
 from solver.scenario import (
     DEFAULT_MODEL_VARIANT,
     LABEL_MAX_CHARS,
@@ -31,8 +32,10 @@ from solver.scenario import (
     RANGES,
     Scenario,
 )
+from solver.strength import STRENGTH_RANGES
 
 router = APIRouter(include_in_schema=False)
+SWEEPABLE = set(SweepField.__args__)  # type: ignore[attr-defined]  # what a study may sweep (the study page offers these)
 STATIC = Path(__file__).resolve().parents[3] / "frontend" / "static"
 PLOTLY_JS = Path(os.path.dirname(plotly.__file__)) / "package_data" / "plotly.min.js"
 PLOTLY_BASIC_JS = STATIC.parent / "vendor" / "plotly-basic.min.js"
@@ -84,7 +87,8 @@ def plotly_js(request: Request, version: str | None = None) -> Response:
 
 
 def field_table() -> dict[str, Any]:
-    """The scenario fields for the form, from solver.scenario's RANGES (the single place the ranges live)."""
+    """The scenario fields for the form, from solver.scenario's RANGES and solver.strength's STRENGTH_RANGES (the
+    single places the ranges live)."""
     fields = []
     for name, (lo, hi, unit, default) in RANGES.items():
         info = Scenario.model_fields[name]
@@ -98,6 +102,22 @@ def field_table() -> dict[str, Any]:
                 "integer": info.annotation is int,
                 "nullable": default is None,
                 "description": info.description,
+                "sweepable": name in SWEEPABLE,
+            }
+        )
+    # measured strength (solver/strength.py): optional, so null by default (null = not measured)
+    for name, (lo, hi, unit) in STRENGTH_RANGES.items():
+        fields.append(
+            {
+                "name": name,
+                "minimum": lo,
+                "maximum": hi,
+                "unit": unit,
+                "default": None,
+                "integer": False,
+                "nullable": True,
+                "description": Scenario.model_fields[name].description,
+                "sweepable": name in SWEEPABLE,
             }
         )
     variant = Scenario.model_fields["model_variant"]
