@@ -10,8 +10,10 @@ import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-# solver.capability: the capability questions' names and limits (light: it imports solver.scenario only at import)
-APP_MAY_IMPORT = {"solver", "solver.scenario", "solver.version", "solver.capability", "solver.time_limit", "worker",
+# solver.capability: the capability questions' names and limits (light: it imports solver.scenario only at import);
+# solver.strength: the measured-strength ranges and mapping (pure Python: the form's fields and the plain words)
+APP_MAY_IMPORT = {"solver", "solver.scenario", "solver.version", "solver.capability", "solver.strength",
+                  "solver.time_limit", "worker",
                   "worker.store", "worker.settings"}
 
 

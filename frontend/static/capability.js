@@ -20,6 +20,14 @@ const QUESTIONS = {
 const DEVICES = { knee: "a share at the knee", hip: "a share at the hip", both: "a share at the knee and hip",
   profile: "the form's torque profile, scaled" };
 const VERDICT_COLOR = { can_rise: "#1a7f37", proved_infeasible: "#cf222e", not_found_in_budget: "#8c959f" };
+// the plot's labels (the verdict's full words are in the hover text)
+const VERDICT_SHORT = { can_rise: "can rise", proved_infeasible: "cannot (proved)", not_found_in_budget: "not found" };
+
+function answerOf(result) {
+  if (result.kind === "profile") return result.least_profile_scale;
+  return { lowest_seat: result.lowest_seat_height_pct, least_assistance: result.least_assist_pct,
+    best_duration: result.best_duration_s }[result.question];
+}
 
 function plainWords(result) {
   const first = result.answer_text.charAt(0).toUpperCase() + result.answer_text.slice(1);
@@ -33,7 +41,9 @@ function plainWords(result) {
   for (const [joint, spec] of Object.entries(result.actuator ?? {})) {
     parts.push(`The device at the ${joint}: peak ${fmtG(spec.peak_torque_Nm)} N m, ${fmtG(spec.peak_power_W)} W, ${fmtG(spec.peak_speed_deg_s)} deg/s.`);
   }
-  if (result.evidence?.text) parts.push(`Just below it: ${result.evidence.text}.`);
+  // the evidence is of the bracket's failing end: just below the answer, or the last value tried when none rose
+  const where = answerOf(result) === null || answerOf(result) === undefined ? "What stops the rise" : "Just below it";
+  if (result.evidence?.text) parts.push(`${where}: ${result.evidence.text}.`);
   return parts.join(" ");
 }
 
@@ -49,9 +59,10 @@ function plotProbes(box, result, choice) {
     type: "scatter", mode: "markers+text",
     x: probes.map((p) => p.value),
     y: effort ? effort.map((v) => v ?? top) : probes.map((_, i) => i + 1),
-    text: probes.map((p) => p.verdict_text), textposition: "top center", cliponaxis: false,
+    text: probes.map((p) => VERDICT_SHORT[p.verdict]), customdata: probes.map((p) => p.verdict_text),
+    textposition: "top center", cliponaxis: false,
     marker: { size: 12, color: probes.map((p) => VERDICT_COLOR[p.verdict]) },
-    hovertemplate: "%{x}: %{text}<extra></extra>",
+    hovertemplate: "%{x}: %{customdata}<extra></extra>",
   };
   const xaxis = result.kind === "profile" ? "profile scale (x the given torques)" : q.axis;
   const layout = {
@@ -72,7 +83,7 @@ export function mountCapabilityPanel(root, collect) {
   const device = el("label", { id: "cap-device" }, "device: ", joints);
   // the search's budget: the API's max_probes (3 to 20 solves); fewer answers sooner, maybe less certainly
   const budget = el("input", { type: "number", id: "cap-max-probes", min: "3", max: "20", step: "1", value: "20",
-    inputmode: "numeric", "aria-label": "At most this many solves" });
+    inputmode: "numeric", "aria-label": "At most this many solves", style: "width: 5em" });
   const ask = el("button", { type: "button", id: "cap-ask", class: "primary" }, "Ask");
   const status = el("p", { id: "cap-status", role: "status", "aria-live": "polite" });
   const words = el("p", { id: "cap-answer", class: "answer" });

@@ -76,3 +76,41 @@ def test_the_panel_answers_the_least_effortful_duration(page, app_server, screen
     assert "Not certain" in text
     page.locator("#capability").screenshot(path=str(screenshots / "capability_least_effort.png"))
     assert not page.errors, page.errors
+
+
+def test_the_panel_scales_the_forms_torque_profile(page, app_server, screenshots):
+    """The least help as the scale of the profile in the form's device group, for a frail person (10 N m per leg at
+    the knee and the hip) whom a knee device alone cannot get up: the search probes no help, then the largest scale
+    (both cannot rise), and says so; the probes are drawn over the scale."""
+    page.goto("/")
+    page.wait_for_selector("body[data-ready='form']")
+    page.locator("#group-strength summary").click()
+    for name, value in (("knee_extensor_torque_Nm", "10"), ("knee_measured_angle_deg", "60"),
+                        ("hip_extensor_torque_Nm", "10"), ("hip_measured_angle_deg", "70")):
+        page.fill(f"#f-{name}", value)
+    page.locator("#group-advanced summary").click()
+    page.fill("#f-num_nodes", str(NODES))
+    page.select_option("#cap-question", "least_assistance")
+    page.select_option("#cap-joints", "profile")
+    page.click("#cap-ask")  # no profile set yet: the panel says where to set one, and asks nothing
+    assert "Set a torque profile" in page.inner_text("#cap-status")
+    page.locator("#group-assist summary").click()
+    page.check("#f-profile-on")
+    page.fill("#f-profile-limit", "200")
+    sent = _ask_in_the_panel(page, "least_assistance", 3)
+    assert sent["profile"] == {"knee": {"points": [[0, 0], [20, 40], [60, 40], [100, 0]], "limit_Nm": 200}}
+    assert "assist_profile" not in sent["base"] and "joints" not in sent
+    result = _answered(app_server, sent)
+    assert result["kind"] == "profile" and result["least_assist_pct"] is None
+    probes = result["probes"]
+    # 200 N m over 40 N m: the largest scale that keeps the profile within the allowed 200 N m
+    assert [p["value"] for p in probes] == [0, 5.0] and all(p["verdict"] != "can_rise" for p in probes), probes
+    assert result["least_profile_scale"] is None
+    text = page.inner_text("#cap-answer")
+    assert "No scale of the given torque profile up to 5 lets this person rise." in text
+    assert f"What stops the rise: {result['evidence']['text']}." in text
+    axis = page.eval_on_selector("#cap-plot", "gd => gd.layout.xaxis.title.text")
+    assert axis.startswith("profile scale")
+    assert page.locator("#cap-plot .point").count() == len(probes)
+    page.locator("#capability").screenshot(path=str(screenshots / "capability_profile_scale.png"))
+    assert not page.errors, page.errors
