@@ -368,8 +368,10 @@ def lowest_seat(
     progress: ProgressFn | None = None,
     max_probes: int = MAX_PROBES,
     with_evidence: bool = True,
+    step_pct: float = SEAT_STEP_PCT,
 ) -> dict[str, Any]:
-    """The lowest seat_height_pct (to SEAT_STEP_PCT) from which `base` can rise."""
+    """The lowest seat_height_pct (to `step_pct`, the issue's 1 % by default; the slow tests search a coarser grid
+    to probe fewer seats near the threshold, the costly ones) from which `base` can rise."""
     evaluate = evaluate or solve_in_process()
     lo, hi = RANGES["seat_height_pct"][:2]
     search = Search("lowest_seat", base, evaluate, progress, max_probes)
@@ -379,7 +381,7 @@ def lowest_seat(
 
     # No warm start along the seat height: it moves the fixed start pose, and fresh solves were faster there
     # (app/studies.py FRESH_FIELDS, bench/study_warm.py).
-    found = _smallest_feasible(search, _grid(float(lo), float(hi), SEAT_STEP_PCT), make, warm=False)
+    found = _smallest_feasible(search, _grid(float(lo), float(hi), step_pct), make, warm=False)
     best = _answer_outcome(search, found["answer"])
     if found["answer"] is None:
         text = f"cannot rise from any allowed seat ({lo:g} to {hi:g} % of knee height)"
@@ -440,10 +442,12 @@ def least_assistance(
     progress: ProgressFn | None = None,
     max_probes: int = MAX_PROBES,
     with_evidence: bool = True,
+    step: float | None = None,
 ) -> dict[str, Any]:
     """The smallest constant share at `joints` ("knee", "hip", "both"; to ASSIST_STEP_PCT), or with `profile`
     ({joint: {points, limit_Nm}}) the smallest scale of its torques (to PROFILE_SCALE_STEP), that lets `base`
-    rise; `least_assist_pct` is the share (null for a profile: then `least_profile_scale`)."""
+    rise; `least_assist_pct` is the share (null for a profile: then `least_profile_scale`). `step` replaces that
+    resolution (the slow tests search a coarser grid)."""
     evaluate = evaluate or solve_in_process()
     search = Search("least_assistance", base, evaluate, progress, max_probes)
     plain = base.with_changes(assist_knee_pct=0.0, assist_hip_pct=0.0, assist_profile=None)
@@ -452,7 +456,7 @@ def least_assistance(
         def make(v: float) -> Scenario:
             return plain if v == 0 else _profile_scaled(plain, profile, v)
 
-        grid = _grid(0.0, profile_scale_max(profile), PROFILE_SCALE_STEP)
+        grid = _grid(0.0, profile_scale_max(profile), step or PROFILE_SCALE_STEP)
         what = "scale of the given torque profile"
     else:
         names = ASSIST_JOINTS[joints]
@@ -460,7 +464,7 @@ def least_assistance(
         def make(v: float) -> Scenario:
             return plain.with_changes(**{f"assist_{j}_pct": v for j in names})
 
-        grid = _grid(0.0, float(RANGES["assist_knee_pct"][1]), ASSIST_STEP_PCT)
+        grid = _grid(0.0, float(RANGES["assist_knee_pct"][1]), step or ASSIST_STEP_PCT)
         what = f"share at the {' and the '.join(names)}"
     # the low end first: every assisted probe's unassisted twin is this scenario, solved once
     search.unassisted_fails = search.run(grid[0], make(grid[0]), role="low end").verdict != "can_rise"

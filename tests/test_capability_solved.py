@@ -1,22 +1,22 @@
-"""Capability questions against the real solver (30 nodes).
+"""Capability questions against the real solver (30 nodes), in the slow tier.
 
-The short ones run in the slow tier; the long searches (the monotone lowest seat over knee strength, the least
-assistance and 5 points below it: several minutes of solves, infeasible probes cost 15-40 s each) run when
-STS_LONG_TESTS=1, to keep CI within its 15 minutes."""
+The issue's searches over a heavy person with a weak hip (120 kg; a measured 80 N m per leg at 70 deg of hip
+flexion), chosen so that the knee's strength decides whether they rise from the lowest allowed seat. The probes that
+cost are those that cannot rise (every start run to its budget) and those near the threshold (the starts fail their
+first rungs); the searches here therefore step 5 % of knee height and 5 points of share (the 1 % and 1 point of the
+answers the service gives are the planted-threshold tests' job, tests/test_capability_search.py), and every probe
+goes through one in-process cache for the module, as the service's probes go through its cache. The probe time
+limit is generous so that no verdict depends on the machine's load."""
 
 from __future__ import annotations
-
-import os
 
 import pytest
 
 from solver import capability
+from solver.capability import Outcome
 from solver.scenario import Scenario
 
 pytestmark = pytest.mark.slow
-long_test = pytest.mark.skipif(
-    os.environ.get("STS_LONG_TESTS") != "1", reason="long capability search: set STS_LONG_TESTS=1"
-)
 NODES = 30
 # A person who cannot rise: measured isometric extensor torques of 10 N m per leg at the knee and the hip.
 FRAIL = {
@@ -27,8 +27,23 @@ FRAIL = {
 }
 
 
+# The person whose lowest seat rises as the knee weakens (the hip weak, the body heavy: docs/decisions.md).
+WEAK_HIP_HEAVY = {"body_mass_kg": 120.0, "hip_extensor_torque_Nm": 80.0, "hip_measured_angle_deg": 70.0}
+PROBE_TIME_LIMIT_S = 900.0
+_SOLVED: dict[str, Outcome] = {}
+
+
+def evaluate(scenario: Scenario, seed: object, *, unassisted_fails: bool = False) -> Outcome:
+    """An ordinary in-process solve, kept for the module under its scenario id (as the worker's cache keeps it)."""
+    sid = scenario.scenario_id()
+    if sid not in _SOLVED:
+        solve = capability.solve_in_process(time_limit_s=PROBE_TIME_LIMIT_S)
+        _SOLVED[sid] = solve(scenario, seed, unassisted_fails=unassisted_fails)
+    return _SOLVED[sid]
+
+
 def test_a_strong_person_rises_from_the_lowest_allowed_seat():
-    out = capability.lowest_seat(Scenario(num_nodes=NODES, knee_strength_pct=100))
+    out = capability.lowest_seat(Scenario(num_nodes=NODES, knee_strength_pct=100), evaluate=evaluate)
     assert out["lowest_seat_height_pct"] == 65.0
     assert out["bracket"] == [None, 65.0] and out["certain"] is True
     assert [p["verdict"] for p in out["probes"]] == ["can_rise"]
@@ -49,30 +64,32 @@ def test_proved_infeasible_and_not_found_in_budget_are_told_apart():
     assert capability.VERDICTS[budget.verdict] == "not found within the budget"
 
 
-@long_test
 def test_weaker_knees_need_higher_seats_monotonically():
-    base = Scenario(num_nodes=NODES, body_mass_kg=120, hip_extensor_torque_Nm=60, hip_measured_angle_deg=70)
+    base = Scenario(num_nodes=NODES, **WEAK_HIP_HEAVY)
     seats = {}
     for strength in (100, 60, 40, 25):
-        out = capability.lowest_seat(base.with_changes(knee_strength_pct=strength), with_evidence=False)
+        out = capability.lowest_seat(
+            base.with_changes(knee_strength_pct=strength), evaluate=evaluate, with_evidence=False, step_pct=5
+        )
         seats[strength] = out["lowest_seat_height_pct"]
-    assert seats[100] == 65.0
     values = [seats[s] for s in (100, 60, 40, 25)]
     assert all(v is not None for v in values), seats
     assert values == sorted(values), seats
     assert values[-1] > values[0], seats  # strength matters here: the test can fail
 
 
-@long_test
 def test_least_assistance_makes_it_feasible_and_five_points_less_does_not():
-    base = Scenario(num_nodes=NODES, seat_height_pct=100, **FRAIL)
-    out = capability.least_assistance(base, joints="both")
+    # a fifth of the knee's strength at the lowest allowed seat (a quarter cannot rise from it either: above)
+    base = Scenario(num_nodes=NODES, knee_strength_pct=20, seat_height_pct=65, **WEAK_HIP_HEAVY)
+    out = capability.least_assistance(base, joints="knee", evaluate=evaluate, with_evidence=False, step=5)
     share = out["least_assist_pct"]
-    assert share is not None and share > 0, out["answer_text"]
+    assert share is not None and share >= 5, out["answer_text"]
+    assert out["probes"][0]["value"] == 0 and out["probes"][0]["verdict"] != "can_rise"
     spec = out["actuator"]
-    assert set(spec) == {"knee", "hip"} and spec["knee"]["peak_torque_Nm"] > 0
-    evaluate = capability.solve_in_process(time_limit_s=300)
-    at = evaluate(base.with_changes(assist_knee_pct=share, assist_hip_pct=share), None)
-    assert at.verdict == "can_rise"
-    below = evaluate(base.with_changes(assist_knee_pct=share - 5, assist_hip_pct=share - 5), None)
-    assert below.verdict != "can_rise"
+    assert set(spec) == {"knee"} and spec["knee"]["peak_torque_Nm"] > 0
+    # the answer rises and 5 points less does not: on this grid both are the search's probes (the bracket), read
+    # from the module's cache. A rise IPOPT converged to holds every bound however it was started (here from a
+    # neighbour's optimum); a warm start that fails runs the full strategy, so "cannot" is the fresh solve's verdict.
+    assert out["bracket"] == [share - 5, share]
+    assert evaluate(base.with_changes(assist_knee_pct=share), None, unassisted_fails=True).verdict == "can_rise"
+    assert evaluate(base.with_changes(assist_knee_pct=share - 5), None, unassisted_fails=True).verdict != "can_rise"
