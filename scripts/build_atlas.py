@@ -80,10 +80,11 @@ def corner_points(variant: str) -> list[Scenario]:
 
 
 def design(points_per_variant: int) -> list[Scenario]:
-    out: list[Scenario] = []
+    out: dict[str, Scenario] = {}  # a corner that is a preset (the default's ends of a range) is solved once
     for variant in MODEL_VARIANTS:
-        out += preset_points(variant) + corner_points(variant) + sobol_points(variant, points_per_variant)
-    return out
+        for sc in preset_points(variant) + corner_points(variant) + sobol_points(variant, points_per_variant):
+            out.setdefault(sc.canonical_json(), sc)
+    return list(out.values())
 
 
 def best_coarse_lineage(scenario: Scenario) -> StartRun | None:

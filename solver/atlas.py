@@ -127,13 +127,14 @@ class Atlas:
             str(self.start[i]),
         )
 
-    def nearest(self, scenario: Scenario, k: int) -> list[tuple[float, Entry]]:
-        """The k nearest points of the scenario's own variant, (distance, entry), nearest first; ties by index."""
+    def nearest(self, scenario: Scenario, k: int, radius: float = math.inf) -> list[tuple[float, Entry]]:
+        """The k nearest points of the scenario's own variant within `radius`, (distance, entry), nearest first;
+        ties by index."""
         same = np.flatnonzero(self.variants == scenario.model_variant)
         if same.size == 0:
             return []
         d = np.linalg.norm(self.coords[same] - coordinates(scenario), axis=1)
-        order = np.lexsort((same, d))[:k]
+        order = [j for j in np.lexsort((same, d))[:k] if d[j] <= radius]
         return [(float(d[j]), self.entry(int(same[j]))) for j in order]
 
 
@@ -159,18 +160,21 @@ def save(path: Path, meta: dict[str, Any], entries: list[tuple[Scenario, Any]]) 
 
 
 def read(path: Path) -> Atlas:
+    """The atlas in a file; a scenario stored twice (a preset that is also a range corner) counts once, first."""
     with np.load(path, allow_pickle=False) as data:
-        scenarios = [Scenario.model_validate(json.loads(str(s))) for s in data["scenarios"]]
+        texts = [str(s) for s in data["scenarios"]]
+        keep = [i for i, t in enumerate(texts) if texts.index(t) == i]
+        scenarios = [Scenario.model_validate(json.loads(texts[i])) for i in keep]
         return Atlas(
             json.loads(str(data["meta"])),
             scenarios,
             np.array([coordinates(sc) for sc in scenarios]).reshape(len(scenarios), len(AXES)),
             np.array([sc.model_variant for sc in scenarios]),
-            data["w"],
-            data["lam_x"],
-            data["lam_g"],
-            data["objective"],
-            data["start"],
+            data["w"][keep],
+            data["lam_x"][keep],
+            data["lam_g"][keep],
+            data["objective"][keep],
+            data["start"][keep],
         )
 
 

@@ -33,6 +33,7 @@ COARSE_NODES = int(SOLVER_SETTINGS["coarse_nodes"])  # type: ignore[call-overloa
 SEED_MAX_ITER = 60
 # The atlas path: this many nearest atlas points start the coarse search (solver/atlas.py).
 ATLAS_NEIGHBOURS = int(SOLVER_SETTINGS["atlas_neighbours"])  # type: ignore[call-overload]
+ATLAS_RADIUS = float(SOLVER_SETTINGS["atlas_radius"])  # type: ignore[arg-type]
 # The dense search: one start per hold of atlas.DENSE_HOLDS_PCT, cold (the atlas builder's search).
 DENSE_TABLE = {s.name: s for s in map(start_named, atlas.DENSE_HOLDS_PCT)}
 # Progress: the share of a whole solve the scan of starts stands for; refinement takes the rest.
@@ -111,16 +112,18 @@ def solve_raw(
     # through the refinement. Measured over four sweeps (bench/study_warm.py): 23 s against 40 s when the target
     # grid was seeded, and no seeded objective more than 1 % above the full strategy's (5.8 % before).
     coarse: RawSolution | None = None
+    tried: list[dict[str, float]] = []  # the atlas points tried: index and distance
     if seed is not None:
         coarse, fallback = _from_seed(coarse_scenario, seed, progress, deadline), "cold_after_neighbour"
     elif starts is None and not dense:
-        coarse = _from_atlas(coarse_scenario, progress, deadline)
-        fallback = "cold" if atlas.shipped() is None else "cold_after_atlas"
+        coarse, tried = _from_atlas(coarse_scenario, progress, deadline)
+        fallback = "cold_after_atlas" if tried else "cold"
     else:
         fallback = "dense" if dense else "cold"
     if coarse is None:
         coarse = search(coarse_scenario, progress, deadline, starts, table=DENSE_TABLE if dense else STARTS)
         coarse.path = fallback
+        coarse.atlas_neighbours = tried
     current = coarse if n <= COARSE_NODES else refine(coarse, scenario, progress, deadline, starts)
     current.path, current.atlas_neighbours = coarse.path, coarse.atlas_neighbours
     current.wall_s = time.perf_counter() - t_start
@@ -147,15 +150,16 @@ def _from_seed(
     return out
 
 
-def _from_atlas(scenario: Scenario, progress: ProgressFn | None, deadline: float) -> RawSolution | None:
-    """The coarse search from the nearest atlas points (each a warm start with its multipliers, within
-    SEED_MAX_ITER); None when there is no atlas or none of them converges."""
+def _from_atlas(
+    scenario: Scenario, progress: ProgressFn | None, deadline: float
+) -> tuple[RawSolution | None, list[dict[str, float]]]:
+    """The coarse search from the nearest atlas points within the radius (each a warm start with its multipliers,
+    within SEED_MAX_ITER), and the points tried; None when there is none or none of them converges."""
     shipped = atlas.shipped()
-    if shipped is None:
-        return None
-    near = shipped.nearest(scenario, ATLAS_NEIGHBOURS)
-    if not near:
-        return None
+    near = shipped.nearest(scenario, ATLAS_NEIGHBOURS, ATLAS_RADIUS) if shipped is not None else []
+    tried = [{"index": e.index, "distance": round(d, 6)} for d, e in near]
+    if shipped is None or not near:
+        return None, tried
     n, seeds = scenario.num_nodes, Seeds({}, {}, budget=SEED_MAX_ITER)
     n_atlas = int(shipped.meta["coarse_nodes"])
     for rank, (_, entry) in enumerate(near, 1):
@@ -164,14 +168,13 @@ def _from_atlas(scenario: Scenario, progress: ProgressFn | None, deadline: float
         seeds.w[name] = primal_on(run.w, n_atlas, n)
         seeds.duals[name] = duals_on(run, n_atlas, n)
     try:
-        out = search(scenario, progress, deadline, seeds=seeds)
+        out = search(scenario, progress, deadline, seeds=seeds, activity="starting")
     except SolveFailed as exc:
         if exc.kind == "timed_out":
             raise
-        return None
-    out.path = "atlas"
-    out.atlas_neighbours = [{"index": e.index, "distance": round(d, 6)} for d, e in near]
-    return out
+        return None, tried
+    out.path, out.atlas_neighbours = "atlas", tried
+    return out, tried
 
 
 def _monotone(progress: ProgressFn) -> ProgressFn:
@@ -186,10 +189,10 @@ def _monotone(progress: ProgressFn) -> ProgressFn:
         part = float(info.get("fraction", 0.0))
         whole = (
             SEARCH_SHARE * part
-            if info.get("activity") == "searching"
+            if info.get("activity") in ("searching", "starting")
             else SEARCH_SHARE + (1 - SEARCH_SHARE) * part
         )
-        if info.get("activity") in ("searching", "refining"):
+        if info.get("activity") in ("searching", "starting", "refining"):
             state["fraction"] = max(state["fraction"], min(whole, 1.0))
         progress(
             dict(

@@ -343,8 +343,8 @@ def search(
 ) -> RawSolution:
     """Each start (the scan's, or the given seeds) through the contact continuation; the lowest converged one is
     chosen (the first of equal objectives). `activity` names what this is in the progress reports: "searching"
-    (the scan of starts) or "refining" (a finer grid); `table` resolves the starts' names (the scan's own by
-    default). Raises SolveFailed when no start converges."""
+    (the scan of starts), "starting" (from atlas points) or "refining" (a finer grid); `table` resolves the
+    starts' names (the scan's own by default). Raises SolveFailed when no start converges."""
     names = list(seeds.w) if seeds else (starts or list(table))
     s = Search(scenario, progress, deadline, names, seeds, activity, table)
     runs = s.run()

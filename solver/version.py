@@ -18,8 +18,10 @@ SOLVER_SETTINGS: dict[str, object] = {
     "refinement": "warm-started, multipliers interpolated per node and scaled by the step ratio",
     "tol": 1e-6,
     # the atlas of best-known optima (solver/atlas.py): the version of the file that ships (its sha256, 12 hex
-    # digits; None: no atlas, every solve scans cold), and how many of its nearest points start a solve
-    "atlas": None,
+    # digits; None: no atlas, every solve scans cold), how many of its nearest points start a solve, and how near
+    # (in unit coordinates) a point must be to be used: farther ones led to worse basins (docs/decisions.md)
+    "atlas": "22dbb9845556",
     "atlas_neighbours": 2,
+    "atlas_radius": 0.05,
     "torque_rate_weight_s2": 0.01,
 }

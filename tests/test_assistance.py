@@ -1,6 +1,7 @@
 """An assistive device at the knee or hip, of two kinds: a constant share of the joint torque, or a torque profile
 over the movement with its own limit. It takes over its torque, and the person's load falls."""
 
+import copy
 import json
 
 import numpy as np
@@ -132,11 +133,10 @@ def test_knee_profile_is_played_clipped_and_unloads_the_person(solved):
     assert sol.dynamics_residual() < 1e-4
     # ...and the person's torque alone does not
     knee = 1
-    sol.u[:, knee] -= sol.device_u[:, knee]
-    try:
-        assert sol.dynamics_residual() > 1.0
-    finally:
-        sol.u[:, knee] += sol.device_u[:, knee]
+    person_only = copy.copy(sol)  # the shared solution stays as it is (its arrays are read-only)
+    person_only.u = sol.u.copy()
+    person_only.u[:, knee] -= sol.device_u[:, knee]
+    assert person_only.dynamics_residual() > 1.0
     # against the same scenario without the device (the same id as the plain scenario's)
     plain = solved(num_nodes=50).to_dict()
     assert a["unassisted"]["scenario_id"] == plain["scenario_id"] == Scenario(num_nodes=50).scenario_id()

@@ -68,6 +68,7 @@ def test_the_nearest_points_are_of_the_same_variant_and_sorted_by_distance():
     assert shipped is not None
     near = shipped.nearest(Scenario(duration_s=1.3, model_variant="paper"), 3)
     assert [e.scenario.model_variant for _, e in near] == ["paper"] * 3
+    assert len({e.scenario.canonical_json() for _, e in near}) == 3  # each point once
     assert near[0][0] == 0.0  # a preset is its own nearest point
     assert [d for d, _ in near] == sorted(d for d, _ in near)
 
@@ -87,15 +88,22 @@ def test_a_solve_starts_from_the_atlas_and_falls_back_to_the_cold_scan(monkeypat
     from solver import solve as solve_module
     from solver.api import solve
 
-    sol = solve(Scenario(duration_s=1.5, seat_height_pct=90))
+    near = Scenario(duration_s=1.32)  # 0.6 % of the duration's range from the 1.3 s preset
+    sol = solve(near)
     strategy = sol.to_dict()["solver"]["strategy"]
     assert strategy["path"] == "atlas"
-    assert strategy["starts"][:2] == ["atlas1", "atlas2"]
-    assert len(strategy["atlas_neighbours"]) == SOLVER_SETTINGS["atlas_neighbours"]
+    assert strategy["starts"][0] == "atlas1" and strategy["chosen"]["start"].startswith("atlas")
+    assert 1 <= len(strategy["atlas_neighbours"]) <= SOLVER_SETTINGS["atlas_neighbours"]
+    assert all(n["distance"] <= SOLVER_SETTINGS["atlas_radius"] for n in strategy["atlas_neighbours"])
     assert sol.to_dict()["solver"]["settings"]["atlas"] == atlas.file_version()
+    # far from every atlas point: the cold scan, with no atlas point tried
+    far = solve(Scenario(duration_s=2.9, seat_height_pct=75, trunk_flexion_deg=12, num_nodes=30))
+    assert far.to_dict()["solver"]["strategy"]["path"] == "cold"
+    assert far.to_dict()["solver"]["strategy"]["atlas_neighbours"] == []
     # with no iteration to spare, no atlas point carries over: the cold scan answers, and says so
     monkeypatch.setattr(solve_module, "SEED_MAX_ITER", 1)
-    cold = solve(Scenario(duration_s=1.5, seat_height_pct=90))
+    cold = solve(near)
     assert cold.to_dict()["solver"]["strategy"]["path"] == "cold_after_atlas"
     assert cold.raw.chosen.start.startswith("hold")
+    assert cold.raw.chosen.objective <= sol.raw.chosen.objective * 1.03
     json.dumps(cold.to_dict(), allow_nan=False)

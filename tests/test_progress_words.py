@@ -11,6 +11,7 @@ def test_the_activities_in_words():
     assert human_text({"activity": "compiling", "num_nodes": 150}) == (
         "Compiling the solver for 150 nodes (once per node count)")
     assert human_text({"activity": "searching", "starts": 3, "num_nodes": 50}) == "Trying 3 ways to rise"
+    assert human_text({"activity": "starting", "starts": 1, "num_nodes": 30}) == "Starting from the nearest known optimum"
     assert human_text({"activity": "refining", "num_nodes": 100}) == "Refining the best at 100 nodes"
     assert human_text({"iteration": 12, "stage": 1, "stages": 6}) == "Solving"  # before Model 2.0's keys
     assert human_text({"activity": "searching"}) == "Solving"  # a key it needs is missing

@@ -62,7 +62,7 @@ def test_model_version_enters_the_id(monkeypatch):
 
 # The default scenario's id at MODEL_VERSION 2.0.0 with the atlas settings (model_variant and shank_angle_deg in the
 # canonical form): an optional field such as assist_profile must not move any existing scenario's cache key.
-DEFAULT_ID = "1149a9a474a0f2e365d86bda29a49474bb5965a58d6051c459594c07e0e4f76f"
+DEFAULT_ID = "edc654a0252e34ddac073373b725dde1d19d6d8c5a38e8e9f8bdbdbcda14228d"
 KNEE_PROFILE = {"knee": {"points": [[0, 0], [20, 40], [60, 40], [100, 0]], "limit_Nm": 30}}
 
 

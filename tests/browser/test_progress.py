@@ -21,7 +21,9 @@ def test_progress_moves_forward_in_words(page, app_server, screenshots):
     page.add_init_script(RECORD)
     page.goto("/")
     page.wait_for_selector("body[data-presets='ready']")
-    page.fill("#f-duration_s", "2.15")  # a scenario of its own: solved now, not from the cache
+    # a scenario of its own: solved now, not from the cache, and far from the atlas' points (the scan of starts)
+    page.fill("#f-duration_s", "2.15")
+    page.fill("#f-seat_height_pct", "92")
     page.fill("#f-label", "progress")
     page.locator("#group-advanced summary").click()
     page.fill("#f-num_nodes", str(NODES))
@@ -36,7 +38,8 @@ def test_progress_moves_forward_in_words(page, app_server, screenshots):
     events = int(page.get_attribute("#progress", "data-progress-events"))
     final = page.inner_text("#progress-text")
     res = httpx.post(f"{app_server.base_url}/api/v1/solves",
-                     json={"duration_s": 2.15, "num_nodes": NODES, "label": "progress"}).json()["result"]
+                     json={"duration_s": 2.15, "seat_height_pct": 92, "num_nodes": NODES,
+                           "label": "progress"}).json()["result"]
     total = res["solver"].get("iterations_total") or res["solver"]["iterations_all_starts"]
     assert final == f"Finished in {res['solver']['wall_time_s']:.2f} s: {total} IPOPT iterations in all", final
     # the solver names its activities (model 2.0): the scan of starts in words, never IPOPT's

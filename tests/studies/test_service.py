@@ -102,8 +102,9 @@ def _iterations(study: dict, field: str, client: httpx.Client) -> dict[float, in
 
 @pytest.fixture(scope="module")
 def duration_studies(study_api) -> dict[bool, dict]:
-    """The same 3-point duration sweep without and with warm starts, both finished."""
-    body = {"base": {"num_nodes": STUDY_NODES}, "sweep": [{"field": "duration_s", "values": [1.3, 1.8, 2.3]}]}
+    """The same 3-point duration sweep without and with warm starts, both finished. Durations between the paper's
+    (farther from every atlas point than its radius), so that the independent solves scan cold."""
+    body = {"base": {"num_nodes": STUDY_NODES}, "sweep": [{"field": "duration_s", "values": [1.55, 2.05, 2.55]}]}
     out = {}
     with study_api.client(timeout=60) as c:
         for warm in (False, True):
@@ -142,7 +143,7 @@ def test_warm_starts_cut_iterations_against_the_same_study_without_them(duration
     warm_it = _iterations(warm_study, "duration_s", sclient)
     cold_it = _iterations(cold, "duration_s", sclient)
     print("IPOPT iterations per duration, warm-started:", warm_it, "independent:", cold_it)
-    seeded = [1.3, 2.3]
+    seeded = [1.55, 2.55]
     # all iterations count, an abandoned warm start's too; measured 33 against about 1000
     assert sum(warm_it[d] for d in seeded) < 0.5 * sum(cold_it[d] for d in seeded), (warm_it, cold_it)
 
