@@ -131,7 +131,8 @@ def test_a_solve_cannot_hold_a_worker_past_its_time_limit(procs: Procs) -> None:
         took = time.monotonic() - t0
         assert body["status"] == "failed", body
         assert body["error"]["kind"] == "timed_out"
-        assert body["error"]["solver_status"] == "User_Requested_Stop"
+        # IPOPT stopped at the deadline mid-stage, or (on a loaded machine) the deadline passed between two stages
+        assert body["error"]["solver_status"] in ("User_Requested_Stop", "time limit"), body["error"]
         assert took < limit + 5, f"the worker was held {took:.1f} s with a {limit} s limit"
     # the worker is free again: a job from an API with the default limit solves on it
     with httpx.Client(base_url=procs.api(r.url), timeout=10) as client:
