@@ -36,6 +36,8 @@ ATLAS_NEIGHBOURS = int(SOLVER_SETTINGS["atlas_neighbours"])  # type: ignore[call
 ATLAS_RADIUS = float(SOLVER_SETTINGS["atlas_radius"])  # type: ignore[arg-type]
 # The dense search: one start per hold of atlas.DENSE_HOLDS_PCT, cold (the atlas builder's search).
 DENSE_TABLE = {s.name: s for s in map(start_named, atlas.DENSE_HOLDS_PCT)}
+# The start a given seed (a neighbouring scenario's optimum) stands for, in the strategy's report.
+NEIGHBOUR_START = "neighbour"
 # Progress: the share of a whole solve the scan of starts stands for; refinement takes the rest.
 SEARCH_SHARE = 0.7
 
@@ -69,7 +71,7 @@ class WarmSeed:
 
     def as_run(self) -> StartRun:
         return StartRun(
-            "neighbour",
+            NEIGHBOUR_START,
             [],
             np.asarray(self.w),
             0.0,
@@ -136,8 +138,8 @@ def _from_seed(
     n = scenario.num_nodes
     run = seed.as_run()
     seeds = Seeds(
-        {"neighbour": primal_on(run.w, seed.num_nodes, n)},
-        {"neighbour": duals_on(run, seed.num_nodes, n)},
+        {NEIGHBOUR_START: primal_on(run.w, seed.num_nodes, n)},
+        {NEIGHBOUR_START: duals_on(run, seed.num_nodes, n)},
         budget=SEED_MAX_ITER,
     )
     try:
@@ -146,7 +148,7 @@ def _from_seed(
         if exc.kind == "timed_out":
             raise
         return None
-    out.path = "neighbour"
+    out.path = NEIGHBOUR_START
     return out
 
 

@@ -17,6 +17,7 @@ from rq import get_current_job
 from solver.api import WarmSeed, solve
 from solver.exceptions import SolveFailed
 from solver.scenario import Scenario
+from solver.solve import NEIGHBOUR_START
 from worker import store
 from worker.progress import ProgressWriter
 from worker.settings import WorkerSettings
@@ -119,7 +120,7 @@ def run_solve(
     if warm_start is not None:
         # The seeded attempt is abandoned for the full strategy when it does not converge within its budget;
         # refined from the coarse grid, the chosen start is named "neighbour@<nodes>".
-        warm_start["used"] = result["solver"]["strategy"]["chosen_start"].split("@")[0] == "neighbour"
+        warm_start["used"] = result["solver"]["strategy"]["chosen"]["start"] == NEIGHBOUR_START
         if seed is not None and not warm_start["used"]:
             warm_start["reason"] = "the warm start did not converge within its budget; the full strategy ran"
     result["warm_start"] = warm_start
