@@ -72,7 +72,8 @@ def _invalid(errors: list[dict[str, Any]]) -> Problem:
     return Problem(
         422,
         "Invalid study",
-        "; ".join(e["message"] for e in errors),
+        # one message per distinct fault: 14 points that break one rule say it once (errors lists every point)
+        "; ".join(dict.fromkeys(e["message"] for e in errors)),
         slug="validation",
         errors=errors,
     )

@@ -104,6 +104,20 @@ def _clamp(field: Any, v: Any) -> Any:
     return round(out) if field == "num_nodes" else out
 
 
+def _swept_fields_own_their_rules(base: dict[str, Any], swept: set[Any]) -> None:
+    """A swept field takes its values at every point, so the base must not hold what conflicts with it: a
+    measured knee torque beside a swept knee_strength_pct, or a joint's profile beside its swept assistance share
+    (in place)."""
+    if "knee_strength_pct" in swept:
+        base["knee_extensor_torque_Nm"] = base["knee_measured_angle_deg"] = None
+    profile = base.get("assist_profile")
+    for joint in JOINTS:
+        if f"assist_{joint}_pct" in swept and isinstance(profile, dict):
+            profile.pop(joint, None)
+            if not any(isinstance(profile.get(j), dict) for j in JOINTS):
+                base["assist_profile"] = None
+
+
 def _study_case(case: Any) -> Any:
     """A study's rules the schema cannot state (one axis schema for every field): each swept value has its
     field's range, an axis gives values or start/stop/num, and the sweep has at most STUDY_MAX_POINTS points.
@@ -123,6 +137,8 @@ def _study_case(case: Any) -> Any:
         and sweep[0].get("field") == sweep[1].get("field")
     ):
         del sweep[1]  # the two swept fields must differ
+    if isinstance(body.get("base"), dict):
+        _swept_fields_own_their_rules(body["base"], {a.get("field") for a in sweep if isinstance(a, dict)})
     budget = STUDY_MAX_POINTS
     for axis in sweep:
         if not isinstance(axis, dict):
