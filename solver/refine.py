@@ -17,6 +17,7 @@ from solver.exceptions import SolveFailed
 from solver.ipopt import ProgressFn, prepare_grid
 from solver.problem import N_VARS_PER_NODE, ROWS_PER_NODE, ConstraintViews, VariableViews
 from solver.scenario import Scenario
+from solver.shift import seat_off_search
 from solver.strategy import RawSolution, Seeds, StartRun, basins, search
 from solver.version import SOLVER_SETTINGS
 
@@ -81,6 +82,7 @@ def refine(
     progress: ProgressFn | None,
     deadline: float,
     starts: list[str] | None,
+    shift: bool = True,
 ) -> RawSolution:
     """The coarse answer carried grid by grid to the scenario's own node count.
 
@@ -88,7 +90,8 @@ def refine(
     can change with the grid, and choosing on the coarse grid alone gave non-monotone convergence. Beyond the
     first refinement only the best goes on (finer grids cost more), and basins far above the best are not worth
     refining at all. Competing basins get an iteration budget: one that needs more has left its basin. When no
-    basin carries over, that grid is searched afresh."""
+    basin carries over, that grid is searched afresh. With `shift`, the first finer grid's answer then walks
+    the seat-off ripple downhill there (solver/shift.py) before it goes on."""
     history = list(coarse.starts)
     current = coarse
     levels = refinement_levels(scenario.num_nodes)
@@ -105,6 +108,8 @@ def refine(
             if exc.kind == "timed_out":
                 raise
             current = search(target, progress, deadline, starts)
+        if shift and level == levels[0]:
+            current = seat_off_search(current, target, progress, deadline)
         history += current.starts
     current.starts = history
     current.coarse_objectives = {r.name: r.objective for r in coarse.starts}

@@ -126,7 +126,10 @@ def solve_raw(
         coarse = search(coarse_scenario, progress, deadline, starts, table=DENSE_TABLE if dense else STARTS)
         coarse.path = fallback
         coarse.atlas_neighbours = tried
-    current = coarse if n <= COARSE_NODES else refine(coarse, scenario, progress, deadline, starts)
+    # the dense search stays what the atlas was built with (its points store the refined J without the shift)
+    current = (
+        coarse if n <= COARSE_NODES else refine(coarse, scenario, progress, deadline, starts, shift=not dense)
+    )
     current.path, current.atlas_neighbours = coarse.path, coarse.atlas_neighbours
     current.wall_s = time.perf_counter() - t_start
     return current

@@ -17,6 +17,9 @@ SOLVER_SETTINGS: dict[str, object] = {
     "basin_tolerance": 0.03,
     "refinement": "warm-started, multipliers interpolated per node and scaled by the step ratio",
     "tol": 1e-6,
+    # the seat-off line search on the compare grid (solver/shift.py): the chosen optimum warped to other seat-off
+    # nodes within this share of the movement, each probe within max_iter IPOPT iterations, at most max_probes
+    "seat_off_search": {"range": [0.02, 0.8], "max_iter": 60, "max_probes": 16},
     # the atlas of best-known optima (solver/atlas.py): the version of the file that ships (its sha256, 12 hex
     # digits; None: no atlas, every solve scans cold), how many of its nearest points start a solve, and how near
     # (in unit coordinates) a point must be to be used: farther ones led to worse basins (docs/decisions.md)
