@@ -1,0 +1,53 @@
+"""The seat-off line search (solver/shift.py): the warp moves a seat-off node where it is sent and keeps the
+boundary poses; on a long rise where the refined coarse basin kept its coarse seat-off, the search reaches the
+lowest ripple that a direct solve of each hold on the fine grid finds (bench/optimality.py found it 0.18 % lower
+before the search existed)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from solver.guess import start_named
+from solver.scenario import Scenario
+from solver.shift import warp
+from solver.solve import solve_raw
+from solver.strategy import search
+
+
+def test_the_warp_sends_a_node_where_asked_and_keeps_the_ends() -> None:
+    n, width = 10, 3
+    values = np.arange((n + 1) * width, dtype=float).reshape(n + 1, width) ** 1.5
+    out = warp(values.ravel(), n, width, 4, 6).reshape(n + 1, width)
+    np.testing.assert_allclose(out[6], values[4])  # the state at node 4 now sits at node 6
+    np.testing.assert_allclose(out[[0, -1]], values[[0, -1]])
+    assert np.all(np.diff(out[:, 0]) > 0)  # a monotone warp of a monotone column stays monotone
+    np.testing.assert_allclose(warp(values.ravel(), n, width, 5, 5), values.ravel())
+
+
+# bench/optimality.py's random scenario 2 (seed 11): refined from the coarse grid, seat-off stayed at 21 %;
+# solved directly at 100 nodes from the 15 % hold, the rise leaves the seat at 19 % with J 0.18 % lower.
+LONG_RISE = dict(
+    duration_s=2.79,
+    seat_height_pct=92.7,
+    knee_effort_weight=4.63,
+    trunk_flexion_deg=19.9,
+    shank_angle_deg=1.0,
+    model_variant="paper",
+)
+
+
+@pytest.mark.slow
+def test_the_answer_is_as_low_as_a_direct_fine_grid_solve_of_each_nearby_hold() -> None:
+    sc = Scenario(**LONG_RISE)
+    raw = solve_raw(sc)
+    direct = []
+    for pct in (10, 15, 20):
+        start = start_named(pct)
+        direct.append(search(sc, None, time.perf_counter() + 120, table={start.name: start}).chosen.objective)
+    assert raw.chosen.objective <= min(direct) * (1 + 1e-3), (raw.chosen.objective, direct)
+    probes = [r for r in raw.starts if "/so" in r.name]
+    assert probes and all(r.num_nodes == sc.num_nodes for r in probes)
+    assert "/so" in raw.chosen.name  # the answer is a probe of the search, not the refined coarse basin
