@@ -61,6 +61,10 @@ def random_scenarios(count: int, seed: int) -> list[dict[str, Any]]:
     return out
 
 
+def _pct(value: float | None) -> str:
+    return "-" if value is None else f"{value:.0f}"
+
+
 def scan(scenario: Scenario, holds: tuple[int, ...]) -> tuple[float, str, int]:
     """(lowest J, the hold that found it, how many holds converged) of the dense scan on the target grid."""
     best, best_name, converged = float("inf"), "", 0
@@ -112,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(gap)
         shown = ", ".join(f"{k}={v}" for k, v in fields.items())
         print(
-            f"| {kind} | {shown} | {reported:.1f} | {result['phases']['seat_off']['pct']} | {best:.1f} | {name} | "
+            f"| {kind} | {shown} | {reported:.1f} | {_pct(result['phases']['seat_off']['pct'])} | {best:.1f} | {name} | "
             f"{100 * gap:+.2f} % | {wall:.2f} |",
             flush=True,
         )
