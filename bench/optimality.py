@@ -1,4 +1,4 @@
-"""Is the reported optimum the best found? python -m bench.optimality [--random N] [--seed S] [--holds a,b,...]
+"""Is the reported optimum the best found? python -m bench.optimality [--random N] [--seed S] [--holds a,b,...] [--no-paper]
 
 For each scenario (the 9 distinct paper scenarios, then N random valid ones from a fixed seed), the service's
 strategy (solver.api.solve) is compared with a dense scan: one start per hold of the thighs on the seat (default
@@ -87,9 +87,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--holds", default=",".join(map(str, DEFAULT_HOLDS)), help="scan holds, %% of the movement"
     )
+    parser.add_argument(
+        "--no-paper", action="store_true", help="leave out the 9 paper scenarios (a held-out random set alone)"
+    )
     args = parser.parse_args(argv)
     holds = tuple(int(h) for h in args.holds.split(","))
-    cases = [("paper", f) for f in paper_scenarios()] + [
+    cases = [("paper", f) for f in ([] if args.no_paper else paper_scenarios())] + [
         ("random", f) for f in random_scenarios(args.random, args.seed)
     ]
     solve(Scenario())  # build and load the solvers first
