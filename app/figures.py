@@ -18,7 +18,7 @@ from typing import Any
 from plotly.colors import qualitative
 from plotly.subplots import make_subplots
 
-from app.literature import PEAK_EXTENSOR_PER_LEG, SEAT_OFF_PCT, Band
+from app.literature import LEGS, PEAK_EXTENSOR_PER_LEG, SEAT_OFF_PCT, Band
 
 PHASES = {
     "seat_off": ("seat-off", "dot"),
@@ -33,6 +33,13 @@ FONT = {"size": 14}
 BAND_FILL = "rgba(120, 120, 120, 0.13)"
 LEG_PANELS = ("ankle", "knee", "hip", "x", "y")  # the seat-off band: the leg joints and the force plots
 TICK = 0.07  # the height of a phase tick at the top of a panel, as a share of the panel
+# Axis options that spare plotly.js work on every draw (issue 12, bench/RESULTS.md): no automargin (the template's
+# default: once the tick labels are measured, a margin that grows redraws the whole figure), and tick labels never
+# hidden at the div's edge ("hide past div", the default, measures every label's box on every draw; none reaches
+# the edge inside these margins). What is shown stays the same: the fixed margins below are those automargin
+# arrived at for these figures (left: the widest tick labels and the title, right: the last x tick label).
+FAST_AXIS = {"automargin": False, "ticklabeloverflow": "allow"}
+GRID_MARGIN = {"t": 100, "b": 118, "l": 76, "r": 24}  # b: the one-row legend under the panels
 
 
 def legend_label(result: dict[str, Any]) -> str:
@@ -57,7 +64,16 @@ def _grid_layout_json(titles: tuple[str, ...], cols: int, rows: int) -> str:
         horizontal_spacing=0.07,
     )
     fig.update_layout(template="plotly_white")
-    return json.dumps(fig.to_plotly_json()["layout"])
+    layout = fig.to_plotly_json()["layout"]
+    _fast_axes(layout["template"])
+    return json.dumps(layout)
+
+
+def _fast_axes(template: dict[str, Any]) -> dict[str, Any]:
+    """The template with FAST_AXIS for every x and y axis (the axes take their defaults from it)."""
+    for axis in ("xaxis", "yaxis"):
+        template["layout"][axis] = {**template["layout"].get(axis, {}), **FAST_AXIS}
+    return template
 
 
 def _axis(p: int) -> str:
@@ -107,7 +123,7 @@ def _band_trace(
         "mode": "lines",
         "hoveron": "fills",
         "hoverinfo": "text",
-        "text": html.escape(f"literature: {band.what}, {note}; {band.source}"),
+        "text": html.escape(band.hover(note)),
         "name": "literature range",
         "legendgroup": "literature",
         "showlegend": first,
@@ -121,8 +137,8 @@ def _bands(key: str, panels: list[str], data: list[dict[str, Any]]) -> list[dict
         for p, joint in enumerate(panels):
             band = PEAK_EXTENSOR_PER_LEG.get(joint)
             if band is not None:
-                lo, hi = 2 * band.low, 2 * band.high
-                note = f"{band.text()}, drawn for both legs: {band.text(2).replace(' per leg', '')}"
+                lo, hi = LEGS * band.low, LEGS * band.high
+                note = band.both_legs_note()
                 out.append(_band_trace(p, [0, 100, 100, 0, 0], [lo, lo, hi, hi, lo], band, note, not out))
     if key in ("torque_Nm", "torque_Nm_per_kg", "grf_bw", "grf_N", "seat_force_N"):
         for p, sub in enumerate(panels):
@@ -201,7 +217,7 @@ def _grid(
         font=FONT,
         height=height,
         shapes=shapes,
-        margin={"t": 100, "b": 110, "l": 60, "r": 20},
+        margin=dict(GRID_MARGIN),
     )
     return {"data": data, "layout": layout}
 
@@ -218,7 +234,7 @@ def _template_json() -> str:
 
 
 def _template() -> dict[str, Any]:
-    return copy.deepcopy(json.loads(_template_json()))
+    return _fast_axes(copy.deepcopy(json.loads(_template_json())))
 
 
 def _com_path(results: list[dict[str, Any]], labels: list[str]) -> dict[str, Any]:
@@ -313,7 +329,7 @@ def _cop(results: list[dict[str, Any]], labels: list[str]) -> dict[str, Any]:
         "font": FONT,
         "height": 460,
         "legend": {"orientation": "h", "x": 0, "xanchor": "left", "yanchor": "top", "y": -0.22, "font": FONT},
-        "margin": {"t": 90, "b": 120, "l": 70, "r": 20},
+        "margin": {"t": 90, "b": 120, "l": 76, "r": 24},
     }
     return {"data": data, "layout": layout}
 

@@ -5,6 +5,7 @@ Per leg, extensor, healthy adults rising at a natural speed from a seat about kn
 - hip: about 0.7 N m/kg minimum required (Kotake 1993); drawn as 0.6-0.8, the band's width is ours, not the paper's;
 - seat-off: 27-32 % of the rise (Scarborough 2007 and others).
 The model's torques are both legs summed: a band drawn on a both-legs plot is doubled, and says so.
+The pages read these through GET /api/v1/literature (app/api/routes/literature.py), never from a copy of their own.
 """
 
 from __future__ import annotations
@@ -24,6 +25,17 @@ class Band:
 
     def text(self, factor: float = 1.0) -> str:
         return f"{self.low * factor:.{self.digits}f}-{self.high * factor:.{self.digits}f} {self.unit}"
+
+    def both_legs_note(self) -> str:
+        """A per-leg band drawn on a plot of both legs summed: its numbers both ways."""
+        return f"{self.text()}, drawn for both legs: {self.text(LEGS).replace(' per leg', '')}"
+
+    def hover(self, note: str) -> str:
+        """What a plot shows on hovering the band: what it is, its range as drawn (note), and its source."""
+        return f"literature: {self.what}, {note}; {self.source}"
+
+
+LEGS = 2  # the model's torques are both legs summed
 
 
 PEAK_EXTENSOR_PER_LEG = {

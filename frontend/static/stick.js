@@ -98,9 +98,11 @@ export class TimeControl {
     this.set(0);
   }
 
-  onChange(fn) {
+  // fn(pct) on every change; at once too unless `now` is false (a plot drawn with its marker at this.pct already:
+  // a relayout per figure at load cost more than drawing it, bench/RESULTS.md)
+  onChange(fn, { now = true } = {}) {
     this.listeners.push(fn);
-    fn(this.pct);
+    if (now) fn(this.pct);
   }
 
   set(pct) {

@@ -62,20 +62,20 @@ export function summaryCsv(results) {
 // --- time markers on Plotly figures -----------------------------------------------------------------------------
 const MARKER = { color: "#111", width: 2 };
 
-// Add one vertical line per x axis of a %-of-movement figure; returns the shape indices.
-export function addTimeMarkers(layout) {
+// Add one vertical line per x axis of a %-of-movement figure, at `pct`; returns the shape indices.
+export function addTimeMarkers(layout, pct = 0) {
   layout.shapes = layout.shapes ?? [];
   const idx = [];
   for (const key of Object.keys(layout).filter((k) => /^xaxis\d*$/.test(k)).sort()) {
     const n = key.slice(5);
     const yaxis = layout[key].anchor && layout[key].anchor !== "free" ? layout[key].anchor : `y${n}`;
     idx.push(layout.shapes.length);
-    layout.shapes.push({ type: "line", xref: `x${n}`, yref: `${yaxis} domain`, x0: 0, x1: 0, y0: 0, y1: 1,
+    layout.shapes.push({ type: "line", xref: `x${n}`, yref: `${yaxis} domain`, x0: pct, x1: pct, y0: 0, y1: 1,
       line: MARKER, layer: "above", name: "time marker" });
   }
   if (!idx.length) {
     idx.push(layout.shapes.length);
-    layout.shapes.push({ type: "line", xref: "x", yref: "paper", x0: 0, x1: 0, y0: 0, y1: 1, line: MARKER, name: "time marker" });
+    layout.shapes.push({ type: "line", xref: "x", yref: "paper", x0: pct, x1: pct, y0: 0, y1: 1, line: MARKER, name: "time marker" });
   }
   return idx;
 }
@@ -87,9 +87,10 @@ export function moveTimeMarkers(gd, idx, pct) {
   window.Plotly.relayout(gd, update);
 }
 
-// Dots on the centre-of-mass path at the current time, one per solve; returns the trace indices.
-export function comMarkerTraces(results, traceCount) {
-  const traces = results.map((r, i) => ({ type: "scatter", mode: "markers", x: [r.com_m.x[0]], y: [r.com_m.y[0]],
+// Dots on the centre-of-mass path at `pct`, one per solve; returns the trace indices.
+export function comMarkerTraces(results, traceCount, pct = 0) {
+  const traces = results.map((r, i) => ({ type: "scatter", mode: "markers",
+    x: [interp(r.time_pct, r.com_m.x, pct)], y: [interp(r.time_pct, r.com_m.y, pct)],
     marker: { color: color(i), size: 14, line: { color: "#111", width: 2 } }, showlegend: false, hoverinfo: "skip",
     name: "now" }));
   return { traces, idx: traces.map((_, i) => traceCount + i) };
