@@ -2,7 +2,17 @@
 
 from fastapi import APIRouter, Depends
 
-from app.api.routes import capabilities, compare, health, presets, sensitivity, solve_extras, solves, studies
+from app.api.routes import (
+    capabilities,
+    compare,
+    health,
+    literature,
+    presets,
+    sensitivity,
+    solve_extras,
+    solves,
+    studies,
+)
 from app.security import require_api_key
 
 api_router = APIRouter(prefix="/api/v1")
@@ -10,6 +20,7 @@ _protected = [Depends(require_api_key)]
 api_router.include_router(solves.router, dependencies=_protected)
 api_router.include_router(compare.router, dependencies=_protected)
 api_router.include_router(presets.router, dependencies=_protected)
+api_router.include_router(literature.router, dependencies=_protected)
 api_router.include_router(solve_extras.router, dependencies=_protected)
 api_router.include_router(studies.router, dependencies=_protected)
 api_router.include_router(sensitivity.router, dependencies=_protected)

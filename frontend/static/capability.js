@@ -3,7 +3,7 @@
 // effortful duration), with the answer in plain words and a plot of the probes (each a solve: green can rise, red
 // proved infeasible, grey not found within the budget).
 
-import { API, apiJson, el, fmtG, problemText } from "./common.js";
+import { API, apiJson, el, fmtG, POLL_MS, problemText } from "./common.js";
 
 // Each choice: the API's question (and goal), the answer's key in the result and the plot's axis.
 const QUESTIONS = {
@@ -144,7 +144,7 @@ export function mountCapabilityPanel(root, collect) {
       }
       if (state.status === "failed") { status.textContent = `The search failed: ${state.error?.message ?? "unknown"}`; return; }
       status.textContent = `Searching… ${done} solve${done === 1 ? "" : "s"} so far (at most ${state.progress?.probes_max ?? payload.max_probes ?? 20}).`;
-      timer = setTimeout(follow, 1000);
+      timer = setTimeout(follow, POLL_MS.capability);
     };
     follow();
   });

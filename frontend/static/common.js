@@ -7,6 +7,33 @@ export const PALETTE = ["#636EFA", "#EF553B", "#00CC96", "#AB63FA", "#FFA15A", "
   "#FF97FF", "#FECB52"];
 export const color = (i) => PALETTE[i % PALETTE.length];
 
+// How long the pages wait before asking the service again (ms): named once, here.
+export const POLL_MS = {
+  solve: 500, // a solve's state, when the progress stream is not used (or broke)
+  afterStreamError: 1000, // a broken progress stream: the first poll after it
+  batch: 400, // each solve of a "Run all" preset
+  study: 1000, // a study's points
+  capability: 1000, // a capability question's probes
+  sensitivity: 500, // a solve's sensitivities
+  compareBusy: 3000, // a comparison whose solves are not finished yet: the page reloads
+};
+// A "Run all" batch gives up on a solve after this many failed answers in a row that may pass (503, network).
+export const BATCH_TRANSIENT_RETRIES = 10;
+
+// plotly.js is a classic script (async or defer) beside the pages' modules: resolves once it has run; rejects when
+// it did not load, so that the page says so instead of waiting for ever.
+export function plotlyReady() {
+  if (window.Plotly) return Promise.resolve(window.Plotly);
+  return new Promise((resolve, reject) => {
+    const script = document.querySelector("script[src*='plotly']");
+    const fail = () => reject(new Error("plotly.js, which draws the plots, did not load"));
+    const done = () => (window.Plotly ? resolve(window.Plotly) : fail());
+    if (!script || document.readyState === "complete") { done(); return; }
+    script.addEventListener("load", done, { once: true });
+    script.addEventListener("error", fail, { once: true });
+  });
+}
+
 // --- DOM helpers -----------------------------------------------------------------------------------------------
 export function el(tag, attrs = {}, ...children) {
   const node = document.createElement(tag);

@@ -2,8 +2,8 @@
 // CSV downloads, and the stick figure whose time slider moves a marker on every plot.
 
 import {
-  API, apiJson, color, compareUrl, csvCell, displayLabel, downloadText, el, getCompareSet, problemText,
-  removeFromCompare, slug,
+  API, apiJson, color, compareUrl, csvCell, displayLabel, downloadText, el, getCompareSet, plotlyReady, POLL_MS,
+  problemText, removeFromCompare, slug,
 } from "./common.js";
 import { StickFigure, TimeControl } from "./stick.js";
 import { renderPlainSummary } from "./summary.js";
@@ -37,13 +37,6 @@ function wantedIds() {
   const q = new URLSearchParams(window.location.search).get("ids");
   if (q) return [...new Set(q.split(",").map((s) => s.trim()).filter(Boolean))];
   return getCompareSet().map((x) => x.id);
-}
-
-function plotlyReady() {
-  return new Promise((resolve) => {
-    if (window.Plotly) resolve();
-    else window.addEventListener("load", () => resolve(), { once: true });
-  });
 }
 
 function figureCsv(key, results) {
@@ -85,18 +78,18 @@ async function drawFigure(section, key, fig, results, tc) {
   const data = [...fig.data];
   let move;
   if (key === "com_m") {
-    const { traces, idx } = comMarkerTraces(results, data.length);
+    const { traces, idx } = comMarkerTraces(results, data.length, tc.pct);
     data.push(...traces);
     move = (p) => moveComMarkers(div, results, idx, p);
   } else {
-    const idx = addTimeMarkers(layout);
+    const idx = addTimeMarkers(layout, tc.pct);
     move = (p) => moveTimeMarkers(div, idx, p);
     for (const k of Object.keys(layout).filter((x) => /^xaxis\d*$/.test(x))) layout[k] = { ...layout[k], range: [0, 100] };
   }
   await window.Plotly.newPlot(div, data, layout, PLOT_CONFIG);
   div.dataset.drawn = "true";
-  tc.onChange(frameThrottle(move));
-  if (key !== "com_m") div.on("plotly_click", (d) => { if (d.points?.[0]) tc.set(Number(d.points[0].x)); });
+  tc.onChange(frameThrottle(move), { now: false }); // drawn with its marker at tc.pct
+  if (key !== "com_m") div.on("plotly_click", (d) => { const x = d.points?.[0]?.x; if (Number.isFinite(x)) tc.set(x); });
   else div.on("plotly_click", (d) => { const p = d.points?.[0]?.customdata; if (typeof p === "number") tc.set(p); });
 }
 
@@ -139,7 +132,7 @@ async function main() {
     });
     if (cmp.status === 409) {
       status(`${problemText(cmp.body, cmp.status)}; this page reloads when it is done.`, "info", extra);
-      setTimeout(() => window.location.reload(), 3000);
+      setTimeout(() => window.location.reload(), POLL_MS.compareBusy);
     } else {
       status(`The comparison cannot be shown: ${problemText(cmp.body, cmp.status)}`, "error", extra);
     }

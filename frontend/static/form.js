@@ -2,8 +2,9 @@
 // with live progress (Server-Sent Events, polling as the fallback), the result, and the comparison set.
 
 import {
-  addToCompare, API, apiJson, apiKey, clearCompare, color, compareUrl, COMPARE_MAX, displayLabel, el, escapeHtml, fmt,
-  fmtG, getCompareSet, JOINT_NAMES, loadFields, PHASE_NAMES, problemText, removeFromCompare,
+  addToCompare, API, apiJson, apiKey, BATCH_TRANSIENT_RETRIES, clearCompare, color, compareUrl, COMPARE_MAX,
+  displayLabel, el, escapeHtml, fmt, fmtG, getCompareSet, JOINT_NAMES, loadFields, PHASE_NAMES, plotlyReady, POLL_MS,
+  problemText, removeFromCompare,
 } from "./common.js";
 import { mountCapabilityPanel } from "./capability.js";
 import { FieldGroups, loadNames } from "./fields.js";
@@ -13,6 +14,7 @@ import { addTimeMarkers, frameThrottle, moveTimeMarkers, PLOT_CONFIG, renderSumm
 
 const $ = (id) => document.getElementById(id);
 let current = null; // {id, events: EventSource, pollTimer}
+let resultListeners = null; // the shown result's window listeners, removed with it (AbortController)
 
 // --- the form: the field groups (fields.js, shared with the study page) --------------------------------------
 let GROUPS_UI = null;
@@ -67,21 +69,19 @@ async function runAll(preset) {
   setProgress(`Submitting ${preset.scenarios.length} scenarios of “${preset.title}”…`, 0, 1);
   for (const sc of preset.scenarios) {
     const body = nodes ? { ...sc, num_nodes: nodes } : sc;
-    const r = await apiJson(`${API}/solves`, { method: "POST", headers: { "Content-Type": "application/json" },
-      body: JSON.stringify(body) });
+    let r;
+    try {
+      r = await apiJson(`${API}/solves`, { method: "POST", headers: { "Content-Type": "application/json" },
+        body: JSON.stringify(body) });
+    } catch (err) {
+      r = { ok: false, status: 0, body: { detail: `the service cannot be reached (${err.message})` } };
+    }
     if (!r.ok) { setProgress(`Refused: ${problemText(r.body, r.status)}`, 0, 1); return; }
     ids.push({ id: r.body.id, label: sc.label });
   }
   let done = 0;
-  const wait = async ({ id }) => {
-    for (;;) {
-      const r = await apiJson(`${API}/solves/${id}`);
-      if (r.ok && ["finished", "failed"].includes(r.body.status)) return r.body;
-      await new Promise((res) => setTimeout(res, 400));
-    }
-  };
   const finals = await Promise.all(ids.map(async (x) => {
-    const s = await wait(x);
+    const s = await waitForSolve(x);
     done += 1;
     setProgress(`“${preset.title}”: ${done} of ${ids.length} solves done`, done, ids.length);
     return s;
@@ -89,14 +89,45 @@ async function runAll(preset) {
   const finished = finals.filter((s) => s.status === "finished");
   for (const s of finished) addToCompare(s.id, s.result.label);
   if (finished.length < finals.length) {
-    setProgress(`${finals.length - finished.length} of ${finals.length} solves failed; the others were added to the comparison.`, 1, 1);
+    const why = finals.filter((s) => s.status !== "finished").map((s) => `${s.label ?? s.id.slice(0, 8)}: ${s.why}`);
+    setProgress(`${finals.length - finished.length} of ${finals.length} solves did not finish` +
+      `${finished.length ? "; the others were added to the comparison" : ""}. ${why.join("; ")}`, 1, 1);
+    $("progress").classList.add("failed");
+    $("progress").dataset.batch = "incomplete";
     return;
   }
   window.location.assign(compareUrl(finished.map((s) => s.id)));
 }
 
+// Follow one solve of a batch until it finishes, fails, or the service cannot tell: a 404 (unknown or expired), a
+// refusal, or BATCH_TRANSIENT_RETRIES answers in a row that may pass (503, 429, 502, 504, no connection) end it
+// with `why` (shown to the user) instead of polling for ever.
+async function waitForSolve({ id, label }) {
+  const transient = (status) => [429, 502, 503, 504].includes(status);
+  let misses = 0;
+  for (;;) {
+    let r;
+    try {
+      r = await apiJson(`${API}/solves/${id}`);
+    } catch (err) {
+      r = { ok: false, status: 0, body: { detail: `the service cannot be reached (${err.message})` } };
+    }
+    if (r.ok && r.body.status === "finished") return r.body;
+    if (r.ok && r.body.status === "failed") {
+      return { ...r.body, label, why: `failed (${r.body.error?.kind ?? "error"}): ${r.body.error?.message ?? "no message"}` };
+    }
+    if (r.ok) misses = 0;
+    else if (r.status !== 0 && !transient(r.status)) return { id, label, status: "error", why: problemText(r.body, r.status) };
+    else if (++misses >= BATCH_TRANSIENT_RETRIES) {
+      return { id, label, status: "error", why: `no answer after ${misses} tries: ${problemText(r.body, r.status)}` };
+    }
+    await new Promise((res) => setTimeout(res, POLL_MS.batch));
+  }
+}
+
 // --- running a solve --------------------------------------------------------------------------------------------
 function showRun() {
+  resultListeners?.abort();
   $("run").hidden = false;
   $("result").hidden = true;
   $("result").replaceChildren();
@@ -166,7 +197,7 @@ function follow(solve) {
     if (current !== me) return;
     es.close();
     if (e.data) setProgress(`The service is unavailable: ${JSON.parse(e.data).detail}; retrying…`, 0, 1);
-    me.pollTimer = setTimeout(() => poll(me), 1000); // the stream broke: poll instead
+    me.pollTimer = setTimeout(() => poll(me), POLL_MS.afterStreamError); // the stream broke: poll instead
   });
 }
 
@@ -176,7 +207,7 @@ async function poll(me) {
   if (current !== me) return;
   if (r.ok && (r.body.status === "finished" || r.body.status === "failed")) { showFinal(r.body); return; }
   if (r.ok && r.body.progress) onProgress(r.body.progress);
-  me.pollTimer = setTimeout(() => poll(me), 500);
+  me.pollTimer = setTimeout(() => poll(me), POLL_MS.solve);
 }
 
 async function fetchFinal(me) {
@@ -268,7 +299,9 @@ function renderResult(solve) {
     refresh();
   });
   refresh();
-  window.addEventListener("comparechange", refresh);
+  resultListeners?.abort(); // the previous result's listener goes with it
+  resultListeners = new AbortController();
+  window.addEventListener("comparechange", refresh, { signal: resultListeners.signal });
   const phases = el("ul", { class: "phases" }, ...Object.entries(PHASE_NAMES).map(([k, n]) => {
     const p = res.phases[k];
     return el("li", {}, el("strong", {}, `${n}: `), p?.pct === null || p?.pct === undefined ? "not reached"
@@ -299,10 +332,12 @@ function renderResult(solve) {
   const stickFig = new StickFigure(stick, [res]);
   const tc = new TimeControl(time, [res]);
   tc.onChange((p) => stickFig.setPct(p));
-  drawResultPlot(plot, res).then((marker) => {
+  drawResultPlot(plot, res, () => tc.pct).then(({ marker, pct }) => {
     const move = frameThrottle((p) => moveTimeMarkers(plot, marker, p));
-    tc.onChange(move);
-    plot.on?.("plotly_click", (d) => { if (d.points?.[0]) tc.set(d.points[0].x); });
+    tc.onChange(move, { now: tc.pct !== pct }); // drawn with its marker at pct: no relayout unless it moved since
+    plot.on?.("plotly_click", (d) => { const x = d.points?.[0]?.x; if (Number.isFinite(x)) tc.set(x); }); // not a band
+  }).catch((err) => {
+    plot.replaceChildren(el("p", { class: "error" }, `The plot cannot be drawn: ${err.message}`));
   });
   box.querySelector("#add-compare").focus({ preventScroll: true });
   box.scrollIntoView({ behavior: "smooth", block: "start" });
@@ -321,11 +356,51 @@ async function showPlainWords(id, res) {
   $("result-peaks").replaceChildren(...items);
 }
 
-async function drawResultPlot(div, res) {
-  await plotlyReady();
+// The literature's ranges (app/literature.py through GET /literature: the one source of the numbers and their
+// sources); asked once per page, drawn on every result.
+let literaturePromise = null;
+function literature() {
+  literaturePromise ??= apiJson(`${API}/literature`).then((r) => (r.ok ? r.body : null)).catch(() => null);
+  return literaturePromise;
+}
+
+const BAND_ALPHA = 0.14;
+const rgba = (hex, a) => `rgba(${[1, 3, 5].map((i) => parseInt(hex.slice(i, i + 2), 16)).join(", ")}, ${a})`;
+
+// Grey (seat-off) and tinted (a joint's colour: knee, hip) bands behind the curves; hovering one names its range
+// and source. The torques are both legs summed, so the peak bands are drawn doubled (the API's `both_legs`).
+function literatureBands(lit, joints, data) {
+  if (!lit) return [];
+  const band = (name, xs, ys, fill, hover) => ({ type: "scatter", mode: "lines", x: xs, y: ys, fill: "toself",
+    fillcolor: fill, line: { width: 0 }, hoveron: "fills", hoverinfo: "text", text: escapeHtml(hover),
+    name: escapeHtml(name), legendrank: 1100, meta: "literature band" }); // listed after the curves
+  const out = [];
+  for (const [joint, b] of Object.entries(lit.peak_extensor_torque_per_leg)) {
+    const i = joints.indexOf(joint);
+    if (i < 0 || !b.both_legs) continue;
+    const { low, high, hover } = b.both_legs;
+    out.push(band(`literature: ${(JOINT_NAMES[joint] ?? joint).toLowerCase()} peak`, [0, 100, 100, 0, 0],
+      [low, low, high, high, low], rgba(color(i), BAND_ALPHA), hover));
+  }
+  const ys = data.flatMap((t) => t.y).filter((y) => Number.isFinite(y));
+  const s = lit.seat_off_pct;
+  if (ys.length) {
+    const pad = 0.02 * (Math.max(...ys) - Math.min(...ys) || 1);
+    const [lo, hi] = [Math.min(...ys) - pad, Math.max(...ys) + pad];
+    out.push(band("literature: seat-off", [s.low, s.high, s.high, s.low, s.low], [lo, lo, hi, hi, lo],
+      "rgba(120, 120, 120, 0.13)", s.hover));
+  }
+  return out;
+}
+
+// Draws the torques with the time marker at at(), the literature's bands behind them; returns the marker's shape
+// indices and the % it was drawn at.
+async function drawResultPlot(div, res, at) {
+  const [, lit] = await Promise.all([plotlyReady(), literature()]);
   const joints = res.joints;
-  const data = joints.map((j, i) => ({ type: "scatter", mode: "lines", x: res.time_pct, y: res.torque_Nm_per_kg[j],
+  const curves = joints.map((j, i) => ({ type: "scatter", mode: "lines", x: res.time_pct, y: res.torque_Nm_per_kg[j],
     name: escapeHtml(JOINT_NAMES[j] ?? j), line: { color: color(i) } }));
+  const data = [...literatureBands(lit, joints, curves), ...curves];
   const shapes = [];
   const dash = { seat_off: "dot", max_dorsiflexion: "dash", end_of_extension: "dashdot" };
   for (const [k, d] of Object.entries(dash)) {
@@ -336,19 +411,14 @@ async function drawResultPlot(div, res) {
   }
   const layout = { title: { text: "Joint torques per kg, both legs (extensor +)<br><sup>dotted: seat-off, dashed: max dorsiflexion, dash-dot: end of extension</sup>" },
     xaxis: { title: { text: "% of movement" }, range: [0, 100] }, yaxis: { title: { text: "N·m/kg" } },
-    template: undefined, margin: { t: 70, r: 10, l: 60, b: 50 }, shapes, legend: { orientation: "h", y: -0.3, font: { size: 14 } },
+    template: undefined, margin: { t: 70, r: 10, l: 60, b: 180 }, shapes, legend: { orientation: "h", yanchor: "top", y: -0.28, font: { size: 14 } },
     font: { size: 14 },
-    height: 420 };
-  const marker = addTimeMarkers(layout);
+    height: 480 };
+  const pct = at();
+  const marker = addTimeMarkers(layout, pct);
   await window.Plotly.newPlot(div, data, layout, PLOT_CONFIG);
-  return marker;
-}
-
-export function plotlyReady() {
-  return new Promise((resolve) => {
-    if (window.Plotly) resolve();
-    else window.addEventListener("load", () => resolve(), { once: true });
-  });
+  div.dataset.drawn = "true";
+  return { marker, pct };
 }
 
 // --- the comparison set panel -----------------------------------------------------------------------------------

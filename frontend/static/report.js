@@ -2,7 +2,7 @@
 // the phase events, the key plots with the literature bands, the scenario and the provenance. The figures and the
 // words are the compare API's (one source); the page only lays them out for A4.
 
-import { API, apiJson, color, displayLabel, el, PHASE_NAMES, problemText } from "./common.js";
+import { API, apiJson, color, displayLabel, el, PHASE_NAMES, plotlyReady, problemText } from "./common.js";
 import { StickFigure } from "./stick.js";
 import { renderPlainSummary } from "./summary.js";
 import { renderSummaryTable } from "./views.js";
@@ -10,13 +10,6 @@ import { renderSummaryTable } from "./views.js";
 const $ = (id) => document.getElementById(id);
 const PLOTS = ["torque_Nm_per_kg", "angle_deg", "grf_bw", "cop_x_m"];
 const WIDTH_PX = 680; // about 180 mm at 96 dpi: the A4 page inside its margins
-
-function plotlyReady() {
-  return new Promise((resolve) => {
-    if (window.Plotly) resolve();
-    else window.addEventListener("load", () => resolve(), { once: true });
-  });
-}
 
 function sticks(results) {
   const first = results[0];

@@ -1,5 +1,5 @@
 // The sensitivity page: asks the API to compute a solve's sensitivities, waits, and draws the ranked bar chart.
-import { API, apiJson, el, problemText } from "./common.js";
+import { API, apiJson, el, POLL_MS, problemText } from "./common.js";
 
 const $ = (id) => document.getElementById(id);
 const sid = new URLSearchParams(location.search).get("id") || "";
@@ -44,7 +44,7 @@ async function main() {
       return;
     }
     status(`Computing (${body.status}, ${Math.round((Date.now() - t0) / 1000)} s)…`);
-    await new Promise((resolve) => setTimeout(resolve, 500));
+    await new Promise((resolve) => setTimeout(resolve, POLL_MS.sensitivity));
     body = (await apiJson(`${API}/solves/${sid}/sensitivity`)).body;
   }
   table = body.sensitivity;

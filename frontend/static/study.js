@@ -1,7 +1,7 @@
 // The study page: define a sweep over one field, follow its progress, show the summary curves (the API's Plotly JSON).
 // User text (labels, server messages) is always inserted with textContent, never as HTML.
 
-import { API, apiJson, compareUrl, el, fmtG, loadFields, problemText, rangeText } from "./common.js";
+import { API, apiJson, compareUrl, el, fmtG, loadFields, plotlyReady, POLL_MS, problemText, rangeText } from "./common.js";
 import { FieldGroups, friendly, loadNames } from "./fields.js";
 
 const $ = (id) => document.getElementById(id);
@@ -36,13 +36,6 @@ function fillRange() {
     $(id).min = String(f.minimum);
     $(id).max = String(f.maximum);
   }
-}
-
-function plotlyReady() {
-  return new Promise((resolve) => {
-    if (window.Plotly) resolve();
-    else window.addEventListener("load", () => resolve(), { once: true });
-  });
 }
 
 async function renderFigures(figs) {
@@ -104,7 +97,7 @@ async function follow(id) {
     $("run").disabled = false;
     document.body.dataset.ready = "study";
   } else {
-    timer = setTimeout(() => follow(id), 1000);
+    timer = setTimeout(() => follow(id), POLL_MS.study);
   }
 }
 
