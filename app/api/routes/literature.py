@@ -14,7 +14,7 @@ from app.literature import LEGS, PEAK_EXTENSOR_PER_LEG, SEAT_OFF_PCT, Band
 router = APIRouter(tags=["literature"])
 
 
-class DrawnBand(BaseModel):
+class LiteratureBandBothLegs(BaseModel):
     """A band as a plot of both legs summed draws it (the model's torques are both legs summed)."""
 
     model_config = ConfigDict(frozen=True)
@@ -26,7 +26,7 @@ class DrawnBand(BaseModel):
     )
 
 
-class BandPublic(BaseModel):
+class LiteratureBand(BaseModel):
     model_config = ConfigDict(frozen=True)
     key: str = Field(description="`knee`, `hip` or `seat_off`")
     low: float
@@ -35,7 +35,7 @@ class BandPublic(BaseModel):
     what: str = Field(description="the quantity, in words")
     source: str = Field(description="where the range comes from")
     text: str = Field(description="the range in words, e.g. `0.72-0.90 N·m/kg per leg`")
-    both_legs: DrawnBand | None = Field(
+    both_legs: LiteratureBandBothLegs | None = Field(
         default=None, description="for a per-leg torque: the band doubled, as drawn on a both-legs plot"
     )
     hover: str = Field(description="what a plot shows on hovering the band as given (low to high)")
@@ -43,22 +43,22 @@ class BandPublic(BaseModel):
 
 class LiteraturePublic(BaseModel):
     model_config = ConfigDict(frozen=True)
-    peak_extensor_torque_per_leg: dict[str, BandPublic] = Field(
+    peak_extensor_torque_per_leg: dict[str, LiteratureBand] = Field(
         description="peak extensor torque per kg of body mass and per leg, by joint (`knee`, `hip`)"
     )
-    seat_off_pct: BandPublic = Field(description="seat-off, % of the movement")
+    seat_off_pct: LiteratureBand = Field(description="seat-off, % of the movement")
 
 
-def _public(band: Band, per_leg: bool) -> BandPublic:
+def _public(band: Band, per_leg: bool) -> LiteratureBand:
     both = None
     if per_leg:
-        both = DrawnBand(
+        both = LiteratureBandBothLegs(
             low=LEGS * band.low,
             high=LEGS * band.high,
             unit=band.unit.replace(" per leg", ""),
             hover=band.hover(band.both_legs_note()),
         )
-    return BandPublic(
+    return LiteratureBand(
         key=band.key,
         low=band.low,
         high=band.high,
