@@ -30,9 +30,14 @@ class Band:
         """A per-leg band drawn on a plot of both legs summed: its numbers both ways."""
         return f"{self.text()}, drawn for both legs: {self.text(LEGS).replace(' per leg', '')}"
 
-    def hover(self, note: str) -> str:
+    def hover_lines(self, note: str) -> list[str]:
         """What a plot shows on hovering the band: what it is, its range as drawn (note), and its source."""
-        return f"literature: {self.what}, {note}; {self.source}"
+        return [f"literature: {self.what}", note, self.source]
+
+    def hover(self, note: str) -> str:
+        """hover_lines on one line."""
+        what, range_, source = self.hover_lines(note)
+        return f"{what}, {range_}; {source}"
 
 
 LEGS = 2  # the model's torques are both legs summed

@@ -365,22 +365,34 @@ function literature() {
 }
 
 const BAND_ALPHA = 0.14;
+const HOVER_LINE_CHARS = 48; // a hover label's lines wrapped to fit the plot (Plotly does not wrap them)
+
+// The API's hover lines as one label: each escaped (text, never HTML) and wrapped at spaces.
+function hoverLabel(lines) {
+  const wrap = (line) => line.split(" ").reduce((rows, word) => {
+    const last = rows[rows.length - 1];
+    if (last && `${last} ${word}`.length <= HOVER_LINE_CHARS) rows[rows.length - 1] = `${last} ${word}`;
+    else rows.push(word);
+    return rows;
+  }, []);
+  return lines.flatMap(wrap).map(escapeHtml).join("<br>");
+}
 const rgba = (hex, a) => `rgba(${[1, 3, 5].map((i) => parseInt(hex.slice(i, i + 2), 16)).join(", ")}, ${a})`;
 
 // Grey (seat-off) and tinted (a joint's colour: knee, hip) bands behind the curves; hovering one names its range
 // and source. The torques are both legs summed, so the peak bands are drawn doubled (the API's `both_legs`).
 function literatureBands(lit, joints, data) {
   if (!lit) return [];
-  const band = (name, xs, ys, fill, hover) => ({ type: "scatter", mode: "lines", x: xs, y: ys, fill: "toself",
-    fillcolor: fill, line: { width: 0 }, hoveron: "fills", hoverinfo: "text", text: escapeHtml(hover),
+  const band = (name, xs, ys, fill, lines) => ({ type: "scatter", mode: "lines", x: xs, y: ys, fill: "toself",
+    fillcolor: fill, line: { width: 0 }, hoveron: "fills", hoverinfo: "text", text: hoverLabel(lines),
     name: escapeHtml(name), legendrank: 1100, meta: "literature band" }); // listed after the curves
   const out = [];
   for (const [joint, b] of Object.entries(lit.peak_extensor_torque_per_leg)) {
     const i = joints.indexOf(joint);
     if (i < 0 || !b.both_legs) continue;
-    const { low, high, hover } = b.both_legs;
+    const { low, high, hover_lines: lines } = b.both_legs;
     out.push(band(`literature: ${(JOINT_NAMES[joint] ?? joint).toLowerCase()} peak`, [0, 100, 100, 0, 0],
-      [low, low, high, high, low], rgba(color(i), BAND_ALPHA), hover));
+      [low, low, high, high, low], rgba(color(i), BAND_ALPHA), lines));
   }
   const ys = data.flatMap((t) => t.y).filter((y) => Number.isFinite(y));
   const s = lit.seat_off_pct;
@@ -388,7 +400,7 @@ function literatureBands(lit, joints, data) {
     const pad = 0.02 * (Math.max(...ys) - Math.min(...ys) || 1);
     const [lo, hi] = [Math.min(...ys) - pad, Math.max(...ys) + pad];
     out.push(band("literature: seat-off", [s.low, s.high, s.high, s.low, s.low], [lo, lo, hi, hi, lo],
-      "rgba(120, 120, 120, 0.13)", s.hover));
+      "rgba(120, 120, 120, 0.13)", s.hover_lines));
   }
   return out;
 }

@@ -21,8 +21,8 @@ class LiteratureBandBothLegs(BaseModel):
     low: float = Field(description="lower edge, both legs")
     high: float = Field(description="upper edge, both legs")
     unit: str
-    hover: str = Field(
-        description="what the plot shows on hovering the band: what, the range both ways, source"
+    hover_lines: list[str] = Field(
+        description="what a plot shows on hovering the band, line by line: what, the range both ways, the source"
     )
 
 
@@ -38,7 +38,9 @@ class LiteratureBand(BaseModel):
     both_legs: LiteratureBandBothLegs | None = Field(
         default=None, description="for a per-leg torque: the band doubled, as drawn on a both-legs plot"
     )
-    hover: str = Field(description="what a plot shows on hovering the band as given (low to high)")
+    hover_lines: list[str] = Field(
+        description="what a plot shows on hovering the band as given, line by line: what, the range, the source"
+    )
 
 
 class LiteraturePublic(BaseModel):
@@ -56,7 +58,7 @@ def _public(band: Band, per_leg: bool) -> LiteratureBand:
             low=LEGS * band.low,
             high=LEGS * band.high,
             unit=band.unit.replace(" per leg", ""),
-            hover=band.hover(band.both_legs_note()),
+            hover_lines=band.hover_lines(band.both_legs_note()),
         )
     return LiteratureBand(
         key=band.key,
@@ -67,7 +69,7 @@ def _public(band: Band, per_leg: bool) -> LiteratureBand:
         source=band.source,
         text=band.text(),
         both_legs=both,
-        hover=band.hover(band.text()),
+        hover_lines=band.hover_lines(band.text()),
     )
 
 
