@@ -48,7 +48,9 @@ def solved(app_server, bodies: list[dict]) -> list[str]:
 
 @pytest.fixture(scope="module")
 def two_ids(app_server) -> list[str]:
-    return solved(app_server, [{"duration_s": 1.3, "label": "draw 1.3 s"}, {"duration_s": 2.3, "label": "draw 2.3 s"}])
+    return solved(
+        app_server, [{"duration_s": 1.3, "label": "draw 1.3 s"}, {"duration_s": 2.3, "label": "draw 2.3 s"}]
+    )
 
 
 def test_each_figure_is_drawn_once_with_the_servers_margins(page, two_ids, screenshots):

@@ -14,7 +14,9 @@ from tests.support.processes import REPO
 
 from .conftest import NODES
 
-BAND_TRACES = "gd => gd.data.filter(t => t.meta === 'literature band').map(t => ({name: t.name, x: t.x, y: t.y}))"
+BAND_TRACES = (
+    "gd => gd.data.filter(t => t.meta === 'literature band').map(t => ({name: t.name, x: t.x, y: t.y}))"
+)
 
 
 def _hover_at(page, x: float, y: float) -> str:
@@ -50,7 +52,11 @@ def test_the_route_serves_app_literature(app_server):
         )
         assert (got["both_legs"]["low"], got["both_legs"]["high"]) == (LEGS * band.low, LEGS * band.high)
     seat = body["seat_off_pct"]
-    assert (seat["low"], seat["high"], seat["source"]) == (SEAT_OFF_PCT.low, SEAT_OFF_PCT.high, SEAT_OFF_PCT.source)
+    assert (seat["low"], seat["high"], seat["source"]) == (
+        SEAT_OFF_PCT.low,
+        SEAT_OFF_PCT.high,
+        SEAT_OFF_PCT.source,
+    )
 
 
 def test_the_result_plot_shows_the_bands_with_their_sources(page, app_server, screenshots):
