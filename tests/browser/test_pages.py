@@ -85,7 +85,7 @@ def test_form_submit_progress_result_and_the_comparison_set(page, app_server, sc
     assert "iteration" in page.inner_text("#progress").lower()
     assert page.inner_text("#result .solve-label") == "form test"
     assert "Finished" in page.inner_text("#progress-text")
-    traces = _plot_traces(page, "#result-plot")
+    traces = [t for t in _plot_traces(page, "#result-plot") if not t["name"].startswith("literature: ")]  # bands
     assert len(traces) == 6 and all(t["n"] == NODES + 1 and t["finite"] == NODES + 1 for t in traces)
     assert page.locator("#result-stick svg polyline").count() == 1
     assert "Seat-off" in page.text_content("#result-summary")
