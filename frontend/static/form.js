@@ -335,7 +335,7 @@ function renderResult(solve) {
   drawResultPlot(plot, res, () => tc.pct).then(({ marker, pct }) => {
     const move = frameThrottle((p) => moveTimeMarkers(plot, marker, p));
     tc.onChange(move, { now: tc.pct !== pct }); // drawn with its marker at pct: no relayout unless it moved since
-    plot.on?.("plotly_click", (d) => { const x = d.points?.[0]?.x; if (Number.isFinite(x)) tc.set(x); }); // not a band
+    plot.on?.("plotly_click", (d) => { const x = d.points?.[0]?.x; if (Number.isFinite(x)) tc.set(x); }); // a point, not a fill
   }).catch((err) => {
     plot.replaceChildren(el("p", { class: "error" }, `The plot cannot be drawn: ${err.message}`));
   });
@@ -364,7 +364,8 @@ function literature() {
   return literaturePromise;
 }
 
-const BAND_ALPHA = 0.14;
+const BAND_ALPHA = 0.14; // a joint's band: its curve's colour, this opaque
+const SEAT_OFF_FILL = "rgba(120, 120, 120, 0.13)"; // the seat-off band: grey, as on the comparison's plots
 const HOVER_LINE_CHARS = 48; // a hover label's lines wrapped to fit the plot (Plotly does not wrap them)
 
 // The API's hover lines as one label: each escaped (text, never HTML) and wrapped at spaces.
@@ -400,7 +401,7 @@ function literatureBands(lit, joints, data) {
     const pad = 0.02 * (Math.max(...ys) - Math.min(...ys) || 1);
     const [lo, hi] = [Math.min(...ys) - pad, Math.max(...ys) + pad];
     out.push(band("literature: seat-off", [s.low, s.high, s.high, s.low, s.low], [lo, lo, hi, hi, lo],
-      "rgba(120, 120, 120, 0.13)", s.hover_lines));
+      SEAT_OFF_FILL, s.hover_lines));
   }
   return out;
 }

@@ -91,10 +91,12 @@ def test_each_figure_is_drawn_once_with_the_servers_margins(page, two_ids, scree
     assert not page.errors, page.errors
 
 
-@pytest.mark.parametrize("path", ["/", "/compare?ids=COMPARE"])
+@pytest.mark.parametrize(
+    "path", ["/", "/compare?ids=COMPARE", "/report?ids=COMPARE", "/study", "/sensitivity"]
+)
 def test_every_module_the_page_imports_is_preloaded(page, two_ids, path):
-    page.goto(path.replace("COMPARE", ",".join(two_ids)))
-    page.wait_for_selector("body[data-ready]", state="attached", timeout=60_000)
+    page.goto(path.replace("COMPARE", ",".join(two_ids)))  # /sensitivity without an id: it computes nothing
+    page.wait_for_load_state("load")  # module scripts and their imports run before the load event
     entry = page.eval_on_selector("script[type=module]", "s => new URL(s.src).pathname")
     preloaded = page.eval_on_selector_all(
         "link[rel=modulepreload]", "ls => ls.map((l) => new URL(l.href).pathname)"
