@@ -97,6 +97,9 @@ def test_each_figure_is_drawn_once_with_the_servers_margins(page, two_ids, scree
 def test_every_module_the_page_imports_is_preloaded(page, two_ids, path):
     page.goto(path.replace("COMPARE", ",".join(two_ids)))  # /sensitivity without an id: it computes nothing
     page.wait_for_load_state("load")  # module scripts and their imports run before the load event
+    if not path.startswith(("/study", "/sensitivity")):  # these two mark nothing without a study or a solve
+        page.wait_for_selector("body[data-ready]", state="attached", timeout=60_000)
+        assert page.get_attribute("body", "data-ready") != "error"
     entry = page.eval_on_selector("script[type=module]", "s => new URL(s.src).pathname")
     preloaded = page.eval_on_selector_all(
         "link[rel=modulepreload]", "ls => ls.map((l) => new URL(l.href).pathname)"
@@ -108,3 +111,4 @@ def test_every_module_the_page_imports_is_preloaded(page, two_ids, path):
     imported = set(loaded) - {entry}
     assert imported, loaded
     assert set(preloaded) == imported, (sorted(preloaded), sorted(imported))
+    assert not page.errors, page.errors  # and the page's modules run (the shared helpers they import exist)
