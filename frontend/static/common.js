@@ -31,6 +31,7 @@ export function plotlyReady() {
     if (!script || document.readyState === "complete") { done(); return; }
     script.addEventListener("load", done, { once: true });
     script.addEventListener("error", fail, { once: true });
+    window.addEventListener("load", done, { once: true }); // the script's own event may have passed already
   });
 }
 

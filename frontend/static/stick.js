@@ -99,7 +99,7 @@ export class TimeControl {
   }
 
   // fn(pct) on every change; at once too unless `now` is false (a plot drawn with its marker at this.pct already:
-  // a relayout per figure at load cost more than drawing it, bench/RESULTS.md)
+  // a relayout per figure at load was a third of the comparison page's drawing time, bench/RESULTS.md)
   onChange(fn, { now = true } = {}) {
     this.listeners.push(fn);
     if (now) fn(this.pct);
