@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import json
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from functools import cache
 from typing import Any
 
@@ -41,6 +41,29 @@ from solver.dynamics import LAYOUT, continuous_functions
 from solver.ipopt import ipopt_settings, ipopt_version
 from solver.limits import person_torque_limits
 from solver.problem import VariableViews
+from solver.result import (
+    XY,
+    Assistance,
+    AtlasNeighbour,
+    Balance,
+    Basin,
+    BodyParameters,
+    ChosenStart,
+    FootGeometry,
+    IntervalForce,
+    JointPeaks,
+    JointPositions,
+    Peaks,
+    PhaseEvent,
+    Phases,
+    Reduction,
+    Result,
+    SolverFacts,
+    Stage,
+    Strategy,
+    TorqueLimit,
+    Unassisted,
+)
 from solver.scenario import Scenario
 from solver.strategy import RawSolution
 from solver.version import MODEL_VERSION, SOLVER_SETTINGS
@@ -59,6 +82,8 @@ END_OF_EXTENSION_SHARE = 0.05  # hip extension ends when its speed falls below 5
 # The centre of pressure is reported where the feet carry at least this vertical force (below it M / F_y is
 # noise over nothing; the physical variant's constraint makes M vanish with F_y there).
 LOADED_FOOT_N = 1.0
+# The points of joint_positions_m: the six joints and the top of the head (solver/dynamics.py "points").
+POINTS = (*JOINTS, "head_top")
 # Inside the foot within this distance: the constraint holds to IPOPT's tolerance, not to the last digit.
 COP_TOLERANCE_M = 1e-3
 
@@ -201,10 +226,10 @@ class Solution:
         raise KeyError(f"no trajectory named {name!r}")
 
     # --- events and peaks
-    def phases(self) -> dict[str, dict[str, float | None]]:
+    def phases(self) -> Phases:
         t, pct = self.t, 100 * self.t / self.scenario.duration_s
         k_off = seat_off_node(self.seat[:, 1], self.bw)
-        events: dict[str, int | None] = {"seat_off": k_off}
+        k_df = k_ext = None
         if k_off is not None:
             ankle = self.r[:, 0]
             k_df = k_off + int(np.argmax(ankle[k_off:]))
@@ -213,38 +238,38 @@ class Solution:
             peak = hip_speed[k_peak]
             after = np.nonzero(hip_speed[k_peak:] > END_OF_EXTENSION_SHARE * peak)[0]
             k_ext = k_peak + int(after[0]) if after.size else len(t) - 1
-            events.update(max_dorsiflexion=k_df, end_of_extension=k_ext)
-        else:
-            events.update(max_dorsiflexion=None, end_of_extension=None)
 
-        def ev(k: int | None) -> dict[str, float | None]:
-            return {"t_s": None, "pct": None} if k is None else {"t_s": float(t[k]), "pct": float(pct[k])}
+        def ev(k: int | None) -> PhaseEvent:
+            return (
+                PhaseEvent(t_s=None, pct=None)
+                if k is None
+                else PhaseEvent(t_s=float(t[k]), pct=float(pct[k]))
+            )
 
-        return {name: ev(k) for name, k in events.items()}
+        return Phases(seat_off=ev(k_off), max_dorsiflexion=ev(k_df), end_of_extension=ev(k_ext))
 
-    def peaks(self) -> dict[str, Any]:
-        joints: dict[str, Any] = {}
+    def peaks(self) -> Peaks:
         mass = self.body.total_mass_kg
+        joints = {}
         for i, j in enumerate(JOINTS):
             tq = self.torque[:, i]
             ang = self.r[:, i] * RAD2DEG
             vel = self.r_dot[:, i] * RAD2DEG
-            joints[j] = {
-                "max_extensor_torque_Nm": float(tq.max()),
-                "max_flexor_torque_Nm": float(-tq.min()),
-                "peak_abs_torque_Nm": float(np.abs(tq).max()),
-                "peak_abs_torque_Nm_per_kg": float(np.abs(tq).max() / mass),
-                "peak_abs_velocity_deg_s": float(np.abs(vel).max()),
-                "range_of_motion_deg": float(ang.max() - ang.min()),
-            }
-        trunk = self.trunk_flexion_deg()
-        return {
-            "joints": joints,
-            "grf_vertical_max_N": float(self.grf[:, 1].max()),
-            "grf_vertical_max_bw": float(self.grf[:, 1].max() / self.bw),
-            "seat_force_max_N": float(self.seat[:, 1].max()),
-            "trunk_flexion_max_deg": float(trunk.max()),
-        }
+            joints[j] = JointPeaks(
+                max_extensor_torque_Nm=float(tq.max()),
+                max_flexor_torque_Nm=float(-tq.min()),
+                peak_abs_torque_Nm=float(np.abs(tq).max()),
+                peak_abs_torque_Nm_per_kg=float(np.abs(tq).max() / mass),
+                peak_abs_velocity_deg_s=float(np.abs(vel).max()),
+                range_of_motion_deg=float(ang.max() - ang.min()),
+            )
+        return Peaks(
+            joints=joints,
+            grf_vertical_max_N=float(self.grf[:, 1].max()),
+            grf_vertical_max_bw=float(self.grf[:, 1].max() / self.bw),
+            seat_force_max_N=float(self.seat[:, 1].max()),
+            trunk_flexion_max_deg=float(self.trunk_flexion_deg().max()),
+        )
 
     def person_torque(self) -> np.ndarray:
         """Extensor-positive torques the person supplies (the device supplies the rest): a share device leaves
@@ -261,7 +286,7 @@ class Solution:
         sq = np.sum(self.person_torque() ** 2, axis=1)
         return float(self.h * (sq.sum() - 0.5 * (sq[0] + sq[-1])))
 
-    def assistance(self) -> dict[str, Any] | None:
+    def assistance(self) -> Assistance | None:
         """What an assistive device takes over: its torques, the person's, and the reductions against the same
         scenario without the device (person's peak torque and effort per joint, and effort in all).
 
@@ -281,60 +306,64 @@ class Solution:
         for j in profiles:  # the profile as applied, exactly (not recovered from a difference)
             device[:, JOINTS.index(j)] = self.device_torque[:, JOINTS.index(j)]
         effort = self.person_effort_by_joint()
+        person_peaks = {j: float(np.abs(person[:, i]).max()) for i, j in enumerate(JOINTS)}
         used = set(kinds.values())
-        out: dict[str, Any] = {
-            "kind": used.pop() if len(used) == 1 else "mixed",
-            "kinds": kinds,
-            "share_pct": {j: float(100 * shares[i]) for i, j in enumerate(JOINTS)},
-            "device_torque_Nm": {j: device[:, i].tolist() for i, j in enumerate(JOINTS) if j in kinds},
-            "person_torque_Nm": {j: person[:, i].tolist() for i, j in enumerate(JOINTS)},
-            "person_peak_torque_Nm": {j: float(np.abs(person[:, i]).max()) for i, j in enumerate(JOINTS)},
-            "device_peak_torque_Nm": {
-                j: float(np.abs(device[:, i]).max()) for i, j in enumerate(JOINTS) if j in kinds
-            },
-            "person_effort_N2m2s": self.person_effort(),
-            "person_effort_by_joint_N2m2s": {j: float(effort[i]) for i, j in enumerate(JOINTS)},
-        }
+        limit_Nm = saturated_pct = None
         if profiles:
             assert self.scenario.assist_profile is not None
             limits = self.scenario.assist_profile.joints()
-            out["limit_Nm"] = {j: limits[j].limit_Nm for j in profiles}
+            limit_Nm = {j: limits[j].limit_Nm for j in profiles}
             # clipped where the limit changed the value: |as asked| beyond the limit
-            out["saturated_pct"] = {
+            saturated_pct = {
                 j: float(100.0 * np.mean(np.abs(asked) > limits[j].limit_Nm))
                 for j, (asked, _) in profiles.items()
             }
+        unassisted = reduction = None
         if self.baseline is not None:
             base = self.baseline
             base_peaks = {j: float(np.abs(base.torque[:, i]).max()) for i, j in enumerate(JOINTS)}
             base_effort = base.person_effort_by_joint()
-            out["unassisted"] = {
-                "scenario_id": base.scenario.scenario_id(),
-                "person_peak_torque_Nm": base_peaks,
-                "person_effort_N2m2s": base.person_effort(),
-                "person_effort_by_joint_N2m2s": {j: float(base_effort[i]) for i, j in enumerate(JOINTS)},
-            }
-            out["reduction_pct"] = {
-                "person_peak_torque": {
-                    j: 100.0 * (1.0 - out["person_peak_torque_Nm"][j] / base_peaks[j])
-                    if base_peaks[j] > 0
-                    else 0.0
+            unassisted = Unassisted(
+                scenario_id=base.scenario.scenario_id(),
+                person_peak_torque_Nm=base_peaks,
+                person_effort_N2m2s=base.person_effort(),
+                person_effort_by_joint_N2m2s={j: float(base_effort[i]) for i, j in enumerate(JOINTS)},
+            )
+            reduction = Reduction(
+                person_peak_torque={
+                    j: 100.0 * (1.0 - person_peaks[j] / base_peaks[j]) if base_peaks[j] > 0 else 0.0
                     for j in JOINTS
                 },
-                "person_effort": 100.0 * (1.0 - out["person_effort_N2m2s"] / base.person_effort()),
-                "person_effort_by_joint": {
+                person_effort=100.0 * (1.0 - self.person_effort() / base.person_effort()),
+                person_effort_by_joint={
                     j: 100.0 * (1.0 - effort[i] / base_effort[i]) if base_effort[i] > 0 else 0.0
                     for i, j in enumerate(JOINTS)
                 },
-            }
-        return out
+            )
+        return Assistance(
+            kind=used.pop() if len(used) == 1 else "mixed",
+            kinds=kinds,
+            share_pct={j: float(100 * shares[i]) for i, j in enumerate(JOINTS)},
+            device_torque_Nm={j: device[:, i].tolist() for i, j in enumerate(JOINTS) if j in kinds},
+            person_torque_Nm={j: person[:, i].tolist() for i, j in enumerate(JOINTS)},
+            person_peak_torque_Nm=person_peaks,
+            device_peak_torque_Nm={
+                j: float(np.abs(device[:, i]).max()) for i, j in enumerate(JOINTS) if j in kinds
+            },
+            person_effort_N2m2s=self.person_effort(),
+            person_effort_by_joint_N2m2s={j: float(effort[i]) for i, j in enumerate(JOINTS)},
+            limit_Nm=limit_Nm,
+            saturated_pct=saturated_pct,
+            unassisted=unassisted,
+            reduction_pct=reduction,
+        )
 
     def chosen_iterations(self) -> int:
         """IPOPT iterations of the chosen answer's lineage: its start on the coarse grid and its refinements."""
         start = self.raw.chosen.start
         return sum(run.iterations for run in self.raw.starts if run.start == start)
 
-    def basins(self) -> list[dict[str, Any]]:
+    def basins(self) -> list[Basin]:
         """Every optimum the strategy reached, per grid: start, objective, seat-off and whether it was chosen."""
         seat_off: dict[int, Any] = {}
         out = []
@@ -343,142 +372,129 @@ class Solution:
             if n not in seat_off:
                 seat_off[n] = _seat_off_finder(self.scenario.with_changes(num_nodes=n), self.p)
             out.append(
-                {
-                    "start": run.start,
-                    "num_nodes": n,
-                    "objective": run.objective,
-                    "converged": run.success,
-                    "iterations": run.iterations,
-                    "seat_off_pct": seat_off[n](run.w) if run.success else None,
-                    "chosen": run is self.raw.chosen,
-                }
+                Basin(
+                    start=run.start,
+                    num_nodes=n,
+                    objective=run.objective,
+                    converged=run.success,
+                    iterations=run.iterations,
+                    seat_off_pct=seat_off[n](run.w) if run.success else None,
+                    chosen=run is self.raw.chosen,
+                )
             )
         return out
 
-    def balance(self) -> dict[str, Any]:
+    def balance(self) -> Balance:
         """Whether the floor only pushed and the centre of pressure stayed under the foot, and by how much."""
         loaded = ~np.isnan(self.cop)
         cop = self.cop[loaded]
         behind = float(np.max(self.foot.heel_x_m - cop, initial=0.0))
         ahead = float(np.max(cop - self.foot.toe_x_m, initial=0.0))
         slip = np.abs(self.grf[:, 0]) - FLOOR_FRICTION * np.maximum(self.grf[:, 1], 0.0)
-        return {
-            "cop_constrained": self.scenario.balanced,
-            "cop_within_foot": bool(max(behind, ahead) <= COP_TOLERANCE_M),
-            "cop_beyond_heel_max_m": behind,
-            "cop_beyond_toe_max_m": ahead,
-            "min_vertical_grf_N": float(self.grf[:, 1].min()),
-            "min_vertical_grf_bw": float(self.grf[:, 1].min() / self.bw),
-            "floor_friction_margin_min_N": float(-slip.max()),
-            "seat_friction_coefficient": SEAT_FRICTION,
-            "floor_friction_coefficient": FLOOR_FRICTION,
-        }
+        return Balance(
+            cop_constrained=self.scenario.balanced,
+            cop_within_foot=bool(max(behind, ahead) <= COP_TOLERANCE_M),
+            cop_beyond_heel_max_m=behind,
+            cop_beyond_toe_max_m=ahead,
+            min_vertical_grf_N=float(self.grf[:, 1].min()),
+            min_vertical_grf_bw=float(self.grf[:, 1].min() / self.bw),
+            floor_friction_margin_min_N=float(-slip.max()),
+            seat_friction_coefficient=SEAT_FRICTION,
+            floor_friction_coefficient=FLOOR_FRICTION,
+        )
 
     def trunk_flexion_deg(self) -> np.ndarray:
         """Absolute trunk flexion: the hip-to-neck line (P_3 to P_6) from the vertical, forward positive."""
         d = self.joints[:, :, 5] - self.joints[:, :, 2]
         return np.arctan2(d[:, 0], d[:, 1]) * RAD2DEG
 
-    # --- JSON
-    def to_dict(self) -> dict[str, Any]:
+    # --- the typed result
+    def result(self) -> Result:
+        """The result (solver/result.py); the worker adds what only it knows (solve_id, warm_start,
+        solver.iterations_total) with `model_copy`."""
         mass = self.body.total_mass_kg
+        per_joint = lambda a: {j: a[:, i].tolist() for i, j in enumerate(JOINTS)}  # noqa: E731
+        xy = lambda a: XY(x=a[:, 0].tolist(), y=a[:, 1].tolist())  # noqa: E731
+        return Result(
+            scenario=self.scenario.canonical(),
+            scenario_id=self.scenario.scenario_id(),
+            body=BodyParameters(**self.body.as_dict()),
+            time_s=self.t.tolist(),
+            time_pct=(100 * self.t / self.scenario.duration_s).tolist(),
+            joints=list(JOINTS),
+            angle_deg=per_joint(self.r * RAD2DEG),
+            angle_names={j: f"{j}_{ANGLE_NAMES[j]}" for j in JOINTS},
+            angular_velocity_deg_s=per_joint(self.r_dot * RAD2DEG),
+            torque_Nm=per_joint(self.torque),
+            torque_Nm_per_kg=per_joint(self.torque / mass),
+            link_angle_deg={lk: (self.q[:, i] * RAD2DEG).tolist() for i, lk in enumerate(LINKS)},
+            trunk_flexion_deg=self.trunk_flexion_deg().tolist(),
+            joint_positions_m=JointPositions(
+                x=self.joints[:, 0, :].tolist(), y=self.joints[:, 1, :].tolist(), points=list(POINTS)
+            ),
+            com_m=xy(self.com),
+            seat_force_N=xy(self.seat),
+            seat_force_bw=xy(self.seat / self.bw),
+            grf_N=xy(self.grf),
+            grf_bw=xy(self.grf / self.bw),
+            seat_force_interval_N=IntervalForce(
+                time_s=self.t_mid.tolist(), x=self.seat_mid[:, 0].tolist(), y=self.seat_mid[:, 1].tolist()
+            ),
+            cop_x_m=[None if np.isnan(c) else float(c) for c in self.cop],
+            foot=FootGeometry(**self.foot.as_dict()),
+            balance=self.balance(),
+            body_weight_N=self.bw,
+            assistance=self.assistance(),
+            phases=self.phases(),
+            peaks=self.peaks(),
+            torque_limits_Nm={
+                j: TorqueLimit(**lim) for j, lim in person_torque_limits(self.scenario).items()
+            },
+            solver=self.solver_facts(),
+            label=self.scenario.label,
+        )
+
+    def solver_facts(self) -> SolverFacts:
         chosen = self.raw.chosen
         all_stages = [st for run in self.raw.starts for st in run.stages]
-        res = self.dynamics_residual()
-        return {
-            "scenario": self.scenario.canonical(),
-            "scenario_id": self.scenario.scenario_id(),
-            "label": self.scenario.label,
-            "conventions": {
-                "angle_deg": "anatomical, flexion positive (ankle: dorsiflexion positive)",
-                "torque_Nm": "extensor positive (ankle: plantarflexor positive)",
-                "link_angle_deg": "absolute from the vertical, top tilted forward positive",
-                "axes": "x forward, y up, origin at the ankle",
-                "forces": (
-                    "seat_force_N and grf_N at the time nodes are the forces the dynamics applied: the seat force "
-                    "at a node is the mean of the two adjacent intervals' midpoint forces (seat_force_interval_N, "
-                    "at the intervals' midpoint times), at the two ends the seat force at rest; grf_N is the links' "
-                    "momentum change by central differences plus the weight, less that seat force"
+        iterations = sum(st.iterations for st in all_stages)  # the whole solve: every stage of every start
+        return SolverFacts(
+            status=chosen.stages[-1].status,
+            success=chosen.success,
+            iterations=iterations,
+            iterations_chosen=self.chosen_iterations(),
+            iterations_all_starts=iterations,
+            objective=chosen.objective,
+            max_dynamics_residual_Nm=self.dynamics_residual(),
+            wall_time_s=self.raw.wall_s,
+            compiled=self.raw.compiled,
+            strategy=Strategy(
+                starts=[run.name for run in self.raw.starts],
+                chosen_start=chosen.name,
+                chosen=ChosenStart(
+                    start=chosen.start, num_nodes=chosen.num_nodes, iterations=self.chosen_iterations()
                 ),
-                "cop_x_m": "centre of pressure forward of the ankle, where the feet carry load (else null)",
-            },
-            "body": self.body.as_dict(),
-            "time_s": self.t.tolist(),
-            "time_pct": (100 * self.t / self.scenario.duration_s).tolist(),
-            "joints": list(JOINTS),
-            "angle_deg": {j: (self.r[:, i] * RAD2DEG).tolist() for i, j in enumerate(JOINTS)},
-            "angle_names": {j: f"{j}_{ANGLE_NAMES[j]}" for j in JOINTS},
-            "angular_velocity_deg_s": {
-                j: (self.r_dot[:, i] * RAD2DEG).tolist() for i, j in enumerate(JOINTS)
-            },
-            "torque_Nm": {j: self.torque[:, i].tolist() for i, j in enumerate(JOINTS)},
-            "torque_Nm_per_kg": {j: (self.torque[:, i] / mass).tolist() for i, j in enumerate(JOINTS)},
-            "link_angle_deg": {lk: (self.q[:, i] * RAD2DEG).tolist() for i, lk in enumerate(LINKS)},
-            "trunk_flexion_deg": self.trunk_flexion_deg().tolist(),
-            "joint_positions_m": {
-                "x": self.joints[:, 0, :].tolist(),
-                "y": self.joints[:, 1, :].tolist(),
-                "points": ["ankle", "knee", "hip", "lumbar", "thoracic", "neck", "head_top"],
-            },
-            "com_m": {"x": self.com[:, 0].tolist(), "y": self.com[:, 1].tolist()},
-            "seat_force_N": {"x": self.seat[:, 0].tolist(), "y": self.seat[:, 1].tolist()},
-            "seat_force_bw": {
-                "x": (self.seat[:, 0] / self.bw).tolist(),
-                "y": (self.seat[:, 1] / self.bw).tolist(),
-            },
-            "grf_N": {"x": self.grf[:, 0].tolist(), "y": self.grf[:, 1].tolist()},
-            "grf_bw": {"x": (self.grf[:, 0] / self.bw).tolist(), "y": (self.grf[:, 1] / self.bw).tolist()},
-            "seat_force_interval_N": {
-                "time_s": self.t_mid.tolist(),
-                "x": self.seat_mid[:, 0].tolist(),
-                "y": self.seat_mid[:, 1].tolist(),
-            },
-            "cop_x_m": [None if np.isnan(c) else float(c) for c in self.cop],
-            "foot": self.foot.as_dict(),
-            "balance": self.balance(),
-            "body_weight_N": self.bw,
-            "assistance": self.assistance(),
-            "phases": self.phases(),
-            "peaks": self.peaks(),
-            "torque_limits_Nm": person_torque_limits(self.scenario),
-            "solver": {
-                "status": chosen.stages[-1].status,
-                "success": chosen.success,
-                # the whole solve: every stage of every start on every grid
-                "iterations": sum(st.iterations for st in all_stages),
-                "iterations_chosen": self.chosen_iterations(),
-                "iterations_all_starts": sum(st.iterations for st in all_stages),
-                "objective": chosen.objective,
-                "max_dynamics_residual_Nm": res,
-                "wall_time_s": self.raw.wall_s,
-                "compiled": self.raw.compiled,
-                "strategy": {
-                    "starts": [run.name for run in self.raw.starts],
-                    "chosen_start": chosen.name,
-                    "chosen": {
-                        "start": chosen.start,
-                        "num_nodes": chosen.num_nodes,
-                        "iterations": self.chosen_iterations(),
-                    },
-                    "contact_widths_m": [st.contact_width_m for st in chosen.stages],
-                    "objectives": {run.name: run.objective for run in self.raw.starts},
-                    "converged": {run.name: run.success for run in self.raw.starts},
-                    "objective_spread": self.raw.objective_spread,
-                    "basins": self.basins(),
-                    # how the coarse grid was started (solver/solve.py): "atlas" from the nearest atlas points
-                    # (SOLVER_SETTINGS["atlas"] names the atlas), "cold_after_atlas" when none carried over
-                    "path": self.raw.path,
-                    "atlas_neighbours": self.raw.atlas_neighbours,
-                },
-                "stages": [st.__dict__ for st in all_stages],
-                "package_version": package_version(),
-                "casadi_version": ca.CasadiMeta.version(),
-                "ipopt_version": ipopt_version(),
-                "model_version": MODEL_VERSION,
-                "settings": SOLVER_SETTINGS,
-                "ipopt_options": ipopt_settings(self.scenario.num_nodes),
-            },
-        }
+                contact_widths_m=[st.contact_width_m for st in chosen.stages],
+                objectives={run.name: run.objective for run in self.raw.starts},
+                converged={run.name: run.success for run in self.raw.starts},
+                objective_spread=self.raw.objective_spread,
+                basins=self.basins(),
+                # how the coarse grid was started (solver/solve.py): "atlas" from the nearest atlas points
+                # (SOLVER_SETTINGS["atlas"] names the atlas), "cold_after_atlas" when none carried over
+                path=self.raw.path,
+                atlas_neighbours=[AtlasNeighbour(**a) for a in self.raw.atlas_neighbours],
+            ),
+            stages=[Stage(**asdict(st)) for st in all_stages],
+            package_version=package_version(),
+            casadi_version=ca.CasadiMeta.version(),
+            ipopt_version=ipopt_version(),
+            model_version=MODEL_VERSION,
+            settings=SOLVER_SETTINGS,
+            ipopt_options=ipopt_settings(self.scenario.num_nodes),
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        return self.result().to_dict()
 
     def to_json(self) -> str:
         return json.dumps(self.to_dict(), allow_nan=False)

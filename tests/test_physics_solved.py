@@ -122,7 +122,7 @@ def test_lower_seat_raises_peak_grf_and_range_of_motion(solved, variant):
 @VARIANTS
 def test_flexed_trunk_leaves_the_seat_earlier(solved, variant):
     upright, flexed = solved(model_variant=variant), solved(trunk_flexion_deg=30, model_variant=variant)
-    assert flexed.phases()["seat_off"]["pct"] < upright.phases()["seat_off"]["pct"]
+    assert flexed.phases().seat_off.pct < upright.phases().seat_off.pct
 
 
 def test_grid_convergence(solved):
