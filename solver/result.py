@@ -339,6 +339,16 @@ class Result(_Frozen):
         None, description="the requesting client's label (never stored with the result)"
     )
 
+    def attach(
+        self, *, solve_id: str, warm_start: WarmStart | None = None, iterations_total: int | None = None
+    ) -> Result:
+        """This result with the worker's facts: the id it is stored under, a study point's warm start, and
+        every IPOPT iteration of the solve (None: not counted)."""
+        update: dict[str, Any] = {"solve_id": solve_id, "warm_start": warm_start}
+        if iterations_total is not None:
+            update["solver"] = self.solver.model_copy(update={"iterations_total": iterations_total})
+        return self.model_copy(update=update)
+
     def to_dict(self, *, label: bool = True) -> dict[str, Any]:
         """The JSON object: every field, in order; an assistance block leaves out what it does not have
         (ABSENT_UNLESS_SET). `label=False`: without `label`, as the worker stores it (app/labels.py)."""

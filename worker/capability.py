@@ -17,6 +17,7 @@ from rq import get_current_job
 
 from solver import capability
 from solver.capability import Outcome, verdict_of
+from solver.result import WarmStart
 from solver.scenario import Scenario
 from worker import store
 from worker.settings import WorkerSettings
@@ -61,11 +62,8 @@ def cached_evaluate(conn: Any, settings: WorkerSettings, time_limit_s: float) ->
             return Outcome(
                 verdict_of(exc.kind), target, failure=exc.as_dict(), wall_s=time.perf_counter() - t0
             )
-        result = solution.to_dict()
-        result["solve_id"] = target
-        result.pop("label", None)
-        if seed_id is not None:
-            result["warm_start"] = {"seed_id": seed_id, "used": True, "reason": None}
+        warm_start = None if seed_id is None else WarmStart(seed_id=seed_id, used=True, reason=None)
+        result = solution.result().attach(solve_id=target, warm_start=warm_start).to_dict(label=False)
         optimum = WarmSeed.of(solution.raw)
         store.write_seed(conn, target, store.dumps(asdict(optimum)), settings.result_ttl_s)
         store.write_result(conn, target, store.dumps(result), settings.result_ttl_s)

@@ -16,6 +16,7 @@ from rq import get_current_job
 
 from solver.api import WarmSeed, solve
 from solver.exceptions import SolveFailed
+from solver.result import WarmStart
 from solver.scenario import Scenario
 from solver.solve import NEIGHBOUR_START
 from worker import store
@@ -46,15 +47,15 @@ def effective_time_limit_s(
     return limit
 
 
-def _load_seed(conn: Any, seed_id: str | None) -> tuple[WarmSeed | None, dict[str, Any] | None]:
-    """The seed's optimum and the result's `warm_start` block (None without a seed)."""
+def _load_seed(conn: Any, seed_id: str | None) -> tuple[WarmSeed | None, WarmStart | None]:
+    """The seed's optimum and the result's `warm_start` (None without a seed)."""
     if seed_id is None:
         return None, None
     data = store.read_seed(conn, seed_id)
     if data is None:
         # The seed solve failed (or its optimum expired): this point gets the full strategy, and says so.
-        return None, {"seed_id": seed_id, "used": False, "reason": "the seed solve has no stored optimum"}
-    return WarmSeed(**data), {"seed_id": seed_id, "used": False, "reason": None}
+        return None, WarmStart(seed_id=seed_id, used=False, reason="the seed solve has no stored optimum")
+    return WarmSeed(**data), WarmStart(seed_id=seed_id, used=False, reason=None)
 
 
 class _CountingProgress:
@@ -111,20 +112,18 @@ def run_solve(
         store.write_failure(conn, sid, exc.as_dict(), settings.failure_ttl_s)
         raise SolveJobFailed(f"{exc.kind}: {exc.message} (solver status {exc.solver_status})") from None
     progress.flush()
-    result = solution.to_dict()
-    result["solve_id"] = sid
-    result.pop("label", None)  # the API serves each result with the requester's label (app/labels.py)
-    # Every IPOPT iteration of this solve (all starts and stages, an abandoned warm start too): what a study's
-    # warm starts are measured by.
-    result["solver"]["iterations_total"] = counted.calls
-    if warm_start is not None:
+    result = solution.result()
+    if warm_start is not None and seed is not None:
         # The seeded attempt is abandoned for the full strategy when it does not converge within its budget;
         # refined from the coarse grid, the chosen start is named "neighbour@<nodes>".
-        warm_start["used"] = result["solver"]["strategy"]["chosen"]["start"] == NEIGHBOUR_START
-        if seed is not None and not warm_start["used"]:
-            warm_start["reason"] = "the warm start did not converge within its budget; the full strategy ran"
-    result["warm_start"] = warm_start
+        used = result.solver.strategy.chosen.start == NEIGHBOUR_START
+        reason = None if used else "the warm start did not converge within its budget; the full strategy ran"
+        warm_start = warm_start.model_copy(update={"used": used, "reason": reason})
+    # Every IPOPT iteration of this solve (all starts and stages, an abandoned warm start too): what a study's
+    # warm starts are measured by.
+    result = result.attach(solve_id=sid, warm_start=warm_start, iterations_total=counted.calls)
     # The optimum first: a result visible to a study means its neighbours may already start from it.
     store.write_seed(conn, sid, store.dumps(asdict(WarmSeed.of(solution.raw))), settings.result_ttl_s)
-    store.write_result(conn, sid, store.dumps(result), settings.result_ttl_s)
-    return {"scenario_id": sid, "status": result["solver"]["status"], "result_key": store.result_key(sid)}
+    # Stored without a label: the API serves each result with the requester's (app/labels.py)
+    store.write_result(conn, sid, store.dumps(result.to_dict(label=False)), settings.result_ttl_s)
+    return {"scenario_id": sid, "status": result.solver.status, "result_key": store.result_key(sid)}
