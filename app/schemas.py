@@ -6,6 +6,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from solver.result import Result
 from solver.scenario import Scenario
 
 SolveStatus = Literal["queued", "started", "finished", "failed"]
@@ -66,6 +67,14 @@ class SolveLinksPublic(BaseModel):
     csv: str
 
 
+class ResultPublic(Result):
+    """A finished solve's result, field by field with units (solver/result.py is its one definition; the
+    worker stores it, the API serves the stored JSON as it is). `solve_id` differs from `scenario_id` for a study
+    point warm-started from a neighbour; `label` is the requesting client's."""
+
+    model_config = ConfigDict(title="ResultPublic")
+
+
 class SolvePublic(BaseModel):
     """A solve: its status, live progress while running, the result when finished, the error when failed."""
 
@@ -80,20 +89,7 @@ class SolvePublic(BaseModel):
     )
     progress: ProgressPublic | None = None
     error: SolveErrorPublic | None = None
-    result: dict[str, Any] | None = Field(
-        None,
-        description=(
-            "the result (finished only): time_s, time_pct; per joint angle_deg (anatomical: flexion positive, "
-            "ankle dorsiflexion positive), angular_velocity_deg_s, torque_Nm (extensor positive), "
-            "torque_Nm_per_kg; link_angle_deg; com_m {x, y}; seat_force_N/_bw and grf_N/_bw {x, y}; cop_x_m; "
-            "phases {seat_off, max_dorsiflexion, end_of_extension: {t_s, pct}}; peaks; torque_limits_Nm (the person's "
-            "limits per joint, extensor positive: max_Nm, min_Nm); assistance (assisted "
-            "scenarios); solver {status, iterations, iterations_total (every IPOPT iteration of this solve), "
-            "objective, max_dynamics_residual_Nm, wall_time_s, casadi_version, ipopt_version, model_version}; "
-            "scenario; scenario_id; solve_id (differs from scenario_id for a study point warm-started from a "
-            "neighbour); warm_start {seed_id, used, reason} or null; label"
-        ),
-    )
+    result: ResultPublic | None = Field(None, description="the result (finished only)")
     links: SolveLinksPublic
 
 

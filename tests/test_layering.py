@@ -11,9 +11,10 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 # solver.capability: the capability questions' names and limits (light: it imports solver.scenario only at import);
-# solver.strength: the measured-strength ranges and mapping (pure Python: the form's fields and the plain words)
+# solver.strength: the measured-strength ranges and mapping (pure Python: the form's fields and the plain words);
+# solver.result: the typed result the app serves as ResultPublic and reads (pydantic only, test below)
 APP_MAY_IMPORT = {"solver", "solver.scenario", "solver.version", "solver.capability", "solver.strength",
-                  "solver.time_limit", "worker",
+                  "solver.time_limit", "solver.result", "worker",
                   "worker.store", "worker.settings"}
 
 
@@ -48,6 +49,12 @@ def test_worker_never_imports_app():
     for path in _modules("worker"):
         for name in _imports(path):
             assert name.split(".")[0] != "app", f"{path} imports {name}"
+
+
+def test_the_result_type_is_light():
+    """solver/result.py is what the app shares with the numerics: pydantic and typing only."""
+    tops = {name.split(".")[0] for name in _imports(REPO / "solver" / "result.py")}
+    assert tops <= {"__future__", "typing", "pydantic"}, tops
 
 
 # The one solver module the shared worker modules may read: the time limit's single definition, which imports nothing.

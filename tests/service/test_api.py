@@ -10,6 +10,7 @@ from pathlib import Path
 import httpx
 import pytest
 
+from app.schemas import SolvePublic
 from tests.service.conftest import TEST_NODES
 from tests.support.polling import wait_finished
 from tests.support.processes import RedisServer, start_api
@@ -96,6 +97,10 @@ def test_submit_watch_progress_result_then_cache_hit(client, rconn):
     assert set(result["torque_Nm"]) == {"ankle", "knee", "hip", "lumbar", "thoracic", "neck"}
     assert result["solver"]["status"] == "Solve_Succeeded"
     assert {"seat_off", "max_dorsiflexion", "end_of_extension"} <= set(result["phases"])
+    # the response_model holds: every field of the served result is ResultPublic's (extra fields forbidden), and
+    # the typed result writes back the same JSON
+    typed = SolvePublic.model_validate(got).result
+    assert typed is not None and typed.to_dict() == result
 
     t0 = time.perf_counter()
     again = _post(client, body)
