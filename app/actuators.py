@@ -65,19 +65,22 @@ def joint_power_W(torque_Nm: np.ndarray, angular_velocity_deg_s: np.ndarray) -> 
 
 
 def joint_requirements(
-    t: np.ndarray, torque: np.ndarray, angle_deg: np.ndarray, velocity_deg_s: np.ndarray, mass_kg: float
+    t: np.ndarray, torque: np.ndarray, angle_deg: np.ndarray, velocity_deg_s: np.ndarray, peaks: dict[str, float]
 ) -> dict[str, float]:
+    """A joint's requirements. The peaks are the result's own (`peaks.joints[joint]`, computed once, by
+    solver/solution.py `Solution.peaks`); the time integrals, powers and angle extremes are computed here."""
     t, torque = np.asarray(t, float), np.asarray(torque, float)
     angle_deg, velocity_deg_s = np.asarray(angle_deg, float), np.asarray(velocity_deg_s, float)
     power = joint_power_W(torque, velocity_deg_s)
     span = float(t[-1] - t[0]) if len(t) > 1 else 0.0
     rms = math.sqrt(_trapz(torque**2, t) / span) if span > 0 else float(np.sqrt(np.mean(torque**2)))
-    peak_vel = float(np.abs(velocity_deg_s).max())
+    peak_vel = peaks["peak_abs_velocity_deg_s"]
     return {
-        "peak_abs_torque_Nm": float(np.abs(torque).max()),
-        "peak_abs_torque_Nm_per_kg": float(np.abs(torque).max() / mass_kg),
-        "max_extensor_torque_Nm": float(max(torque.max(), 0.0)),
-        "max_flexor_torque_Nm": float(max(-torque.min(), 0.0)),
+        "peak_abs_torque_Nm": peaks["peak_abs_torque_Nm"],
+        "peak_abs_torque_Nm_per_kg": peaks["peak_abs_torque_Nm_per_kg"],
+        # the result's are the signed extremes; a designer's are at least 0 (a joint that never flexes needs none)
+        "max_extensor_torque_Nm": max(peaks["max_extensor_torque_Nm"], 0.0),
+        "max_flexor_torque_Nm": max(peaks["max_flexor_torque_Nm"], 0.0),
         "rms_torque_Nm": rms,
         "peak_positive_power_W": float(max(power.max(), 0.0)),
         "peak_negative_power_W": float(min(power.min(), 0.0)),
@@ -85,7 +88,7 @@ def joint_requirements(
         "negative_work_J": _trapz(np.minimum(power, 0.0), t),
         "peak_abs_angular_velocity_deg_s": peak_vel,
         "peak_abs_angular_velocity_rad_s": peak_vel * DEG2RAD,
-        "range_of_motion_deg": float(angle_deg.max() - angle_deg.min()),
+        "range_of_motion_deg": peaks["range_of_motion_deg"],
         "min_angle_deg": float(angle_deg.min()),
         "max_angle_deg": float(angle_deg.max()),
     }
@@ -111,7 +114,8 @@ def actuator_table(result: dict[str, Any], points: bool = True) -> dict[str, Any
     for j in result["joints"]:
         torque = np.asarray(result["torque_Nm"][j], float)
         vel = np.asarray(result["angular_velocity_deg_s"][j], float)
-        row: dict[str, Any] = joint_requirements(t, torque, result["angle_deg"][j], vel, mass)
+        peaks = result["peaks"]["joints"][j]
+        row: dict[str, Any] = joint_requirements(t, torque, result["angle_deg"][j], vel, peaks)
         if points:
             row["torque_velocity"] = {
                 "extension_velocity_rad_s": (-vel * DEG2RAD).tolist(),

@@ -16,6 +16,17 @@ from solver.version import MODEL_VERSION, SOLVER_SETTINGS
 from tests.studies.opensim_reader import read_storage
 
 
+def _peaks(ext: float, flex: float, per_kg: float, vel: float, rom: float) -> dict[str, float]:
+    return {
+        "max_extensor_torque_Nm": ext,
+        "max_flexor_torque_Nm": flex,
+        "peak_abs_torque_Nm": max(ext, flex),
+        "peak_abs_torque_Nm_per_kg": per_kg,
+        "peak_abs_velocity_deg_s": vel,
+        "range_of_motion_deg": rom,
+    }
+
+
 def _result() -> dict:
     """Three nodes, 1 s apart; one joint 'knee' and an ankle, numbers chosen to be checked by hand."""
     return {
@@ -37,6 +48,13 @@ def _result() -> dict:
         "grf_N": {"x": [1.0, 2.0, 3.0], "y": [600.0, 700.0, 650.0]},
         "seat_force_N": {"x": [0.0, 0.0, 0.0], "y": [300.0, 0.0, 0.0]},
         "cop_x_m": [None, 0.05, 0.06],
+        # the result's own peaks (Solution.peaks), by hand: the actuator table takes them as they are
+        "peaks": {
+            "joints": {
+                "ankle": _peaks(1.0, 1.0, 1.0 / 50, 180 / math.pi, 10.0),
+                "knee": _peaks(40.0, 10.0, 40.0 / 50, 2 * 180 / math.pi, 90.0),
+            }
+        },
         "joint_positions_m": {
             "x": [[0, 0.4, 0.5, 0, 0, 0, 0]] * 3,
             "y": [[0, 0.5, 0.45, 0, 0, 0, 0]] * 3,
@@ -75,6 +93,7 @@ def test_envelope_takes_the_worst_case_and_says_where():
     a = actuators.actuator_table(_result(), points=False)
     r2 = _result()
     r2["torque_Nm"]["knee"] = [0.0, -50.0, 0.0]
+    r2["peaks"]["joints"]["knee"] = _peaks(0.0, 50.0, 1.0, 2 * 180 / math.pi, 90.0)
     b = actuators.actuator_table(r2, points=False)
     env = actuators.envelope([a, b], ["a", "b"])
     assert env["knee"]["peak_abs_torque_Nm"] == {"value": 50.0, "at": "b"}
