@@ -65,7 +65,11 @@ def joint_power_W(torque_Nm: np.ndarray, angular_velocity_deg_s: np.ndarray) -> 
 
 
 def joint_requirements(
-    t: np.ndarray, torque: np.ndarray, angle_deg: np.ndarray, velocity_deg_s: np.ndarray, peaks: dict[str, float]
+    t: np.ndarray,
+    torque: np.ndarray,
+    angle_deg: np.ndarray,
+    velocity_deg_s: np.ndarray,
+    peaks: dict[str, float],
 ) -> dict[str, float]:
     """A joint's requirements. The peaks are the result's own (`peaks.joints[joint]`, computed once, by
     solver/solution.py `Solution.peaks`); the time integrals, powers and angle extremes are computed here."""

@@ -15,7 +15,7 @@ from app.config import get_settings
 from app.errors import install_error_handlers
 from app.limits import GIL_SWITCH_INTERVAL_S
 from app.middleware import HeadAsGetMiddleware
-from app.openapi import install_openapi
+from app.openapi import install_openapi, operation_id
 from app.security import SecurityHeadersMiddleware
 from solver.version import MODEL_VERSION
 from worker import store
@@ -43,6 +43,7 @@ app = FastAPI(
     lifespan=lifespan,
     docs_url=None,  # /docs and /redoc from local files: app/api/routes/docs.py
     redoc_url=None,
+    generate_unique_id_function=operation_id,
 )
 install_error_handlers(app)
 app.add_middleware(SecurityHeadersMiddleware)

@@ -3,7 +3,7 @@
 FastAPI routes a HEAD request only where a route names HEAD, and naming it on every GET route would add an
 operation per route to the OpenAPI document; this middleware runs HEAD /api/... as GET and drops the body
 instead (RFC 9110 9.3.2). Event streams are left out (run as a GET, a HEAD would wait for the stream to end):
-their HEAD has its own route (app/api/routes/solves.py, solve_events_head).
+their HEAD has its own route (app/api/routes/solves.py, head_solve_events).
 """
 
 from __future__ import annotations

@@ -6,11 +6,41 @@ from typing import Any
 
 from fastapi import FastAPI
 from fastapi.openapi.utils import get_openapi
+from fastapi.routing import APIRoute
+from fastapi.utils import generate_unique_id
 
 from app.api.responses import INVALID, PROBLEM, UNAUTHORIZED
 from app.config import get_settings
 from app.schemas import FieldErrorPublic, ProblemPublic, ValidationProblemPublic
 from app.security import SECURITY_SCHEME
+
+# The handlers are named <verb>_<resource> (create_, read_; head_ for a HEAD): the operationIds published before
+# they were (issue 14) are kept, so that generated clients keep their method names. A new route gets FastAPI's
+# default id (handler name, path and method).
+PUBLISHED_OPERATION_IDS = {
+    "read_compare": "compare",
+    "read_health": "health",
+    "create_sensitivity": "post_sensitivity",
+    "read_sensitivity": "get_sensitivity",
+    "read_solve_events": "solve_events",
+    "read_result_csv": "solve_csv",
+    "read_result_json": "solve_json",
+    "read_states_sto": "solve_states_sto",
+    "read_controls_sto": "solve_controls_sto",
+    "read_forces_mot": "solve_forces_mot",
+    "read_solve_actuators": "solve_actuators",
+    "read_solve_actuators_csv": "solve_actuators_csv",
+    "read_solve_actuators_figure": "solve_actuators_figure",
+    "read_study_actuators_csv": "study_actuators_csv",
+    "read_study_actuators_figure": "study_actuators_figure",
+}
+
+
+def operation_id(route: APIRoute) -> str:
+    """FastAPI's id (`<name><path>_<method>`), under the published name where the handler was renamed."""
+    default = generate_unique_id(route)
+    published = PUBLISHED_OPERATION_IDS.get(route.name)
+    return default if published is None else published + default[len(route.name) :]
 
 
 def _problem_schemas() -> dict[str, Any]:

@@ -28,6 +28,7 @@ from app import labels
 from app.config import Settings
 from app.errors import Problem
 from app.schemas import ScenarioCreate
+from solver.result import Result
 from worker import store
 
 API_PREFIX = "/api/v1"
@@ -290,6 +291,22 @@ def finished_result_raw(conn: Redis, sid: str, label: str | None = None) -> byte
     """The result of a finished solve with `label` (the requester's; app.labels) as its label, never the one it
     may have been stored with; 404 for an unknown id, 409 while it is not finished."""
     return labels.with_label(_finished_raw(conn, sid), label)
+
+
+def result_raw_for(conn: Redis, sid: str, client: str | None = None) -> bytes:
+    """The finished result with the requesting client's label (app.labels); without a client, no label."""
+    label = None if client is None else labels.recall_one(conn, client, labels.SOLVE, sid)
+    return finished_result_raw(conn, sid, label)
+
+
+def result_for(conn: Redis, sid: str, client: str | None = None) -> dict[str, Any]:
+    """result_raw_for, parsed."""
+    return json.loads(result_raw_for(conn, sid, client))
+
+
+def typed_result_for(conn: Redis, sid: str, client: str | None = None) -> Result:
+    """result_raw_for, as the typed result (solver/result.py)."""
+    return Result.model_validate_json(result_raw_for(conn, sid, client))
 
 
 def finished_results(conn: Redis, ids: list[str], client: str) -> list[dict[str, Any]]:

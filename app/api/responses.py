@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from starlette.responses import Response
+
 from app.schemas import ProblemPublic, ValidationProblemPublic
 
 PROBLEM = "application/problem+json"
@@ -105,3 +107,23 @@ RATE_LIMITED = problem(
         "detail": "at most 120 new solves per minute per client; this request needs 1; retry in 12 s ...",
     },
 )
+
+# The routes that read a finished solve's result
+FINISHED_ONLY: dict[int | str, dict[str, Any]] = {404: NOT_FOUND, 409: NOT_FINISHED, 503: UNAVAILABLE}
+
+
+def file_responses(
+    media: str, description: str, schema: dict[str, Any] | None = None
+) -> dict[int | str, dict[str, Any]]:
+    """A route answering a file of a finished solve: its 200 content, and FINISHED_ONLY's errors."""
+    return {
+        200: {"content": {media: {"schema": schema or {"type": "string"}}}, "description": description},
+        **FINISHED_ONLY,
+    }
+
+
+def attachment(text: str | bytes, media: str, filename: str) -> Response:
+    """A download: `text` as `media`, saved as `filename`."""
+    return Response(
+        text, media_type=media, headers={"Content-Disposition": f'attachment; filename="{filename}"'}
+    )

@@ -3,13 +3,15 @@
 from fastapi import APIRouter, Depends
 
 from app.api.routes import (
+    actuators,
     capabilities,
     compare,
+    convergence,
+    exports,
     health,
     literature,
     presets,
     sensitivity,
-    solve_extras,
     solves,
     studies,
 )
@@ -21,7 +23,10 @@ api_router.include_router(solves.router, dependencies=_protected)
 api_router.include_router(compare.router, dependencies=_protected)
 api_router.include_router(presets.router, dependencies=_protected)
 api_router.include_router(literature.router, dependencies=_protected)
-api_router.include_router(solve_extras.router, dependencies=_protected)
+# /solves/{id}/...: one router per resource of a solve
+api_router.include_router(actuators.router, dependencies=_protected)
+api_router.include_router(exports.router, dependencies=_protected)
+api_router.include_router(convergence.router, dependencies=_protected)
 api_router.include_router(studies.router, dependencies=_protected)
 api_router.include_router(sensitivity.router, dependencies=_protected)
 api_router.include_router(capabilities.router, dependencies=_protected)

@@ -33,7 +33,7 @@ router = APIRouter(tags=["compare"])
         Depends(compare_slot)
     ],  # bounded concurrency: /health and the rest stay fast (app/limits.py)
 )
-def compare(
+def read_compare(
     ids: Annotated[
         str,
         Query(

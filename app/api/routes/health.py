@@ -17,7 +17,7 @@ router = APIRouter(tags=["health"])
 
 
 @router.get("/health", response_model=HealthPublic, summary="Service health", responses={503: UNAVAILABLE})
-def health(conn: RedisDep, settings: SettingsDep) -> HealthPublic:
+def read_health(conn: RedisDep, settings: SettingsDep) -> HealthPublic:
     t0 = time.perf_counter()
     conn.ping()  # raises when Redis is down -> 503 problem+json with Retry-After
     ping_ms = 1000 * (time.perf_counter() - t0)

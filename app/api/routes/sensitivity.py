@@ -151,7 +151,7 @@ def agreement_text(table: dict[str, Any]) -> str:
         503: UNAVAILABLE,
     },
 )
-def post_sensitivity(
+def create_sensitivity(
     sid: SolveIdPath, client: ClientDep, conn: RedisDep, settings: SettingsDep
 ) -> JSONResponse:
     scenario, plain = _finished_scenario(conn, sid)
@@ -189,7 +189,7 @@ def post_sensitivity(
     responses={404: NOT_FOUND, 503: UNAVAILABLE},
     dependencies=[Depends(figure_slot)],  # the bar chart is built here (app/limits.py)
 )
-def get_sensitivity(
+def read_sensitivity(
     sid: SolveIdPath,
     conn: RedisDep,
     output: Annotated[Output, Query(description="which output the bar chart ranks")] = "peak_torque_Nm:knee",

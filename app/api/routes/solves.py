@@ -150,7 +150,9 @@ def _sse(event: str, data: dict[str, Any]) -> bytes:
         503: UNAVAILABLE,
     },
 )
-async def solve_events(solve_id: SolveIdPath, conn: RedisDep, settings: SettingsDep) -> StreamingResponse:
+async def read_solve_events(
+    solve_id: SolveIdPath, conn: RedisDep, settings: SettingsDep
+) -> StreamingResponse:
     first = await run_in_threadpool(solves.state, conn, solve_id)
     if first is None:
         raise _unknown(solve_id)
@@ -216,7 +218,7 @@ _EVENTS_HEADERS = {"Cache-Control": "no-cache", "X-Accel-Buffering": "no"}
 
 
 @router.head("/{solve_id}/events", include_in_schema=False)
-async def solve_events_head(solve_id: SolveIdPath, conn: RedisDep) -> Response:
+async def head_solve_events(solve_id: SolveIdPath, conn: RedisDep) -> Response:
     """HEAD of the event stream: the GET's status and headers, no stream held open (HeadAsGetMiddleware runs
     other HEADs as GETs, but a GET here would stream until the solve ends). Left out of the OpenAPI document,
     as HEAD is on every other GET route."""
@@ -240,7 +242,7 @@ async def solve_events_head(solve_id: SolveIdPath, conn: RedisDep) -> Response:
         503: UNAVAILABLE,
     },
 )
-def solve_csv(solve_id: SolveIdPath, conn: RedisDep) -> Response:
+def read_result_csv(solve_id: SolveIdPath, conn: RedisDep) -> Response:
     st = solves.state(conn, solve_id)
     if st is None:
         raise _unknown(solve_id)

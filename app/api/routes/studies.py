@@ -184,7 +184,7 @@ def read_study_actuators(study_id: StudyIdPath, client: ClientDep, conn: RedisDe
         503: UNAVAILABLE,
     },
 )
-def study_actuators_csv(study_id: StudyIdPath, client: ClientDep, conn: RedisDep) -> Response:
+def read_study_actuators_csv(study_id: StudyIdPath, client: ClientDep, conn: RedisDep) -> Response:
     body = study_actuators(conn, study_id, client)
     fields = list(body["points"][0]["values"])
     buf = io.StringIO()
@@ -208,7 +208,7 @@ def study_actuators_csv(study_id: StudyIdPath, client: ClientDep, conn: RedisDep
     responses={404: STUDY_NOT_FOUND, 409: NOT_FINISHED, 503: UNAVAILABLE},
     dependencies=[Depends(figure_slot)],
 )
-def study_actuators_figure(study_id: StudyIdPath, client: ClientDep, conn: RedisDep) -> dict[str, Any]:
+def read_study_actuators_figure(study_id: StudyIdPath, client: ClientDep, conn: RedisDep) -> dict[str, Any]:
     _, tables = _tables(conn, study_id, points=True, client=client)
     names = [", ".join(f"{f}={v:g}" for f, v in t["values"].items()) for t in tables]
     title = f"{labels.recall_one(conn, client, labels.STUDY, study_id) or 'Study'}: torque-velocity points"
