@@ -380,7 +380,7 @@ def lowest_seat(
         return base.with_changes(seat_height_pct=v)
 
     # No warm start along the seat height: it moves the fixed start pose, and fresh solves were faster there
-    # (app/studies.py FRESH_FIELDS, bench/study_warm.py).
+    # (app/study_plan.py FRESH_FIELDS, bench/study_warm.py).
     found = _smallest_feasible(search, _grid(float(lo), float(hi), step_pct), make, warm=False)
     best = _answer_outcome(search, found["answer"])
     if found["answer"] is None:

@@ -322,8 +322,8 @@ class JointProfile(BaseModel):
 
     def canonical(self) -> dict[str, Any]:
         return {
-            "points": [[_canonical_float(pct), _canonical_float(tq)] for pct, tq in self.points],
-            "limit_Nm": _canonical_float(self.limit_Nm),
+            "points": [[canonical_float(pct), canonical_float(tq)] for pct, tq in self.points],
+            "limit_Nm": canonical_float(self.limit_Nm),
         }
 
 
@@ -378,8 +378,9 @@ def _strength_field(name: str, description: str) -> Any:
     ]
 
 
-def _canonical_float(v: float) -> float:
-    # + 0.0 turns -0.0 into 0.0: the same number must give the same cache key (and one solve)
+def canonical_float(v: float) -> float:
+    """The one float format of canonical scenarios (and of app/study_plan.py's swept values): 12 significant
+    digits; + 0.0 turns -0.0 into 0.0: the same number must give the same cache key (and one solve)."""
     return float(f"{v:.12g}") + 0.0
 
 
@@ -617,8 +618,8 @@ class Scenario(BaseModel):
         out: dict[str, Any] = {}
         for name in RANGES:
             v = getattr(self, name)
-            out[name] = v if v is None or isinstance(v, int) else _canonical_float(v)
-        out["shank_angle_deg"] = _canonical_float(
+            out[name] = v if v is None or isinstance(v, int) else canonical_float(v)
+        out["shank_angle_deg"] = canonical_float(
             self.shank_angle
         )  # null and the variant's own are one scenario
         out["model_variant"] = self.model_variant
@@ -627,7 +628,7 @@ class Scenario(BaseModel):
         # like assist_profile, only when measured: every scenario without a measurement keeps its id
         for name, v in self.measured_strength().items():
             if v is not None:
-                out[name] = _canonical_float(v)
+                out[name] = canonical_float(v)
         return out
 
     def canonical_json(self) -> str:

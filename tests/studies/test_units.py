@@ -8,7 +8,8 @@ import math
 
 import pytest
 
-from app import actuators, opensim, studies
+from app import actuators, opensim
+from app import study_plan
 from app.errors import Problem
 from app.study_schemas import STUDY_MAX_POINTS, StudyCreate, SweepField
 from solver.scenario import RANGES
@@ -141,8 +142,8 @@ def test_sweep_fields_are_the_scenario_fields():
     assert set(SweepField.__args__) == set(RANGES)
 
 
-def _plan(body: dict) -> studies.Plan:
-    return studies.plan(StudyCreate.model_validate(body))
+def _plan(body: dict) -> study_plan.Plan:
+    return study_plan.plan(StudyCreate.model_validate(body))
 
 
 def test_the_study_id_is_canonical():
@@ -202,17 +203,17 @@ def test_the_cap():
 
 def test_seeds_chain_outward_from_the_middle_point():
     # one axis of 5: the middle (index 2) is the anchor; 1 <- 2, 0 <- 1, 3 <- 2, 4 <- 3
-    assert studies.seed_parents([5]) == [1, 2, None, 2, 3]
-    assert studies.seed_parents([4]) == [1, None, 1, 2]  # the lower middle for an even count
-    assert studies.seed_parents([1]) == [None]
+    assert study_plan.seed_parents([5]) == [1, 2, None, 2, 3]
+    assert study_plan.seed_parents([4]) == [1, None, 1, 2]  # the lower middle for an even count
+    assert study_plan.seed_parents([1]) == [None]
     # 3 x 3, row-major: the centre (4) anchors its row (3, 5); every other point steps along the second axis
-    assert studies.seed_parents([3, 3]) == [1, 4, 1, 4, None, 4, 7, 4, 7]
+    assert study_plan.seed_parents([3, 3]) == [1, 4, 1, 4, None, 4, 7, 4, 7]
     # the second axis fresh (a seat height): each column's middle is an anchor, chains run along the first axis
-    assert studies.seed_parents([3, 3], [True, False]) == [3, 4, 5, None, None, None, 3, 4, 5]
-    assert studies.seed_parents([5], [False]) == [None] * 5
+    assert study_plan.seed_parents([3, 3], [True, False]) == [3, 4, 5, None, None, None, 3, 4, 5]
+    assert study_plan.seed_parents([5], [False]) == [None] * 5
     for shape in ([5], [4], [3, 3], [2, 5], [7, 1]):
-        parents = studies.seed_parents(shape)
-        order = studies.submission_order(parents)
+        parents = study_plan.seed_parents(shape)
+        order = study_plan.submission_order(parents)
         assert sorted(order) == list(range(len(parents)))
         seen: set[int] = set()
         for i in order:  # every seed is submitted before the points that start from it
@@ -230,14 +231,14 @@ def test_warm_starts_only_along_fields_where_they_help():
     # without warm starts the study id is the one it had before they existed (no warm_start key in it)
     assert cold.id == _plan_id_without_warm_start_key(cold)
     # the seat height is swept with fresh solves either way (measured: warm starts cost more than they save there)
-    assert "seat_height_pct" in studies.FRESH_FIELDS
+    assert "seat_height_pct" in study_plan.FRESH_FIELDS
     seat = {"base": {"num_nodes": 50}, "sweep": [{"field": "seat_height_pct", "values": [70, 100, 130]}]}
     assert _plan(seat).parents == [None] * 3 and _plan(seat).id == _plan({**seat, "warm_start": False}).id
     both = _plan({**seat, "sweep": seat["sweep"] + [{"field": "duration_s", "values": [1.3, 1.8]}]})
     assert both.parents == [None, 0, None, 2, None, 4]  # each seat height anchors its own duration chain
 
 
-def _plan_id_without_warm_start_key(p: studies.Plan) -> str:
+def _plan_id_without_warm_start_key(p: study_plan.Plan) -> str:
     payload = json.dumps(
         {"base": p.base, "sweep": p.sweep, "model_version": MODEL_VERSION, "solver": SOLVER_SETTINGS},
         sort_keys=True,

@@ -11,7 +11,7 @@ from fastapi import APIRouter, Body, Depends, Path
 from fastapi.responses import JSONResponse
 from starlette.responses import Response
 
-from app import actuators, labels, studies
+from app import actuators, labels, study_state, study_store
 from app.api.responses import (
     INVALID,
     NOT_FINISHED,
@@ -25,7 +25,7 @@ from app.deps import ClientDep, RedisDep, SettingsDep
 from app.errors import Problem
 from app.limits import figure_slot
 from app.study_figures import study_figures, torque_velocity_figure
-from app.study_schemas import StudyActuatorsPublic, StudyCreate, StudyPublic
+from app.study_schemas import STUDY_MAX_POINTS, StudyActuatorsPublic, StudyCreate, StudyPublic
 
 router = APIRouter(prefix="/studies", tags=["studies"])
 
@@ -69,12 +69,12 @@ def _unknown(study_id: str) -> Problem:
 
 def _public(conn: Any, study_id: str, client: str, settings: Any) -> dict[str, Any]:
     label = labels.recall_one(conn, client, labels.STUDY, study_id)
-    body = studies.state(conn, study_id, label, summary_ttl_s=settings.result_ttl_s)
-    if body is None:
+    public = study_state.state(
+        conn, study_id, label, summary_ttl_s=settings.result_ttl_s, figures=study_figures
+    )
+    if public is None:
         raise _unknown(study_id)
-    if body["summary"] is not None and body["summary"]["points"]:
-        body["figures"] = study_figures(body["summary"], body.get("label"))
-    return StudyPublic.model_validate(body).model_dump(mode="json")
+    return public.model_dump(mode="json")
 
 
 @router.post(
@@ -84,7 +84,7 @@ def _public(conn: Any, study_id: str, client: str, settings: Any) -> dict[str, A
     summary="Start a study (a sweep over one or two fields)",
     description="Every generated scenario is validated (422 names the field, value and range: e.g. "
     "`seat_height_pct` swept over [60, 100] is refused, 60 being below 65); at most "
-    f"{studies.STUDY_MAX_POINTS} solves. Each point is submitted as an ordinary, cached solve. `200` when every "
+    f"{STUDY_MAX_POINTS} solves. Each point is submitted as an ordinary, cached solve. `200` when every "
     "point is already finished, else `202` with `Location`. The same study gets the same id; posting it again "
     "resubmits failed points.",
     responses={
@@ -106,9 +106,9 @@ def create_study(
     conn: RedisDep,
     settings: SettingsDep,
 ) -> Response:
-    record = studies.create(conn, body, settings, client)
+    record = study_store.create(conn, body, settings, client)
     public = _public(conn, record["id"], client, settings)
-    location = studies.links(record["id"])["self"]
+    location = study_state.links(record["id"])["self"]
     if public["status"] == "finished":
         return JSONResponse(public, 200, headers={"Location": location})
     return JSONResponse(
@@ -134,10 +134,10 @@ def read_study(study_id: StudyIdPath, client: ClientDep, conn: RedisDep, setting
 def _tables(
     conn: Any, study_id: str, points: bool, client: str
 ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    record = studies.load(conn, study_id)
+    record = study_store.load(conn, study_id)
     if record is None:
         raise _unknown(study_id)
-    pairs = studies.finished_results(conn, record, client)
+    pairs = study_store.finished_results(conn, record, client)
     if not pairs:
         raise Problem(
             409, "Study not finished", f"study {study_id} has no finished point yet", slug="not-finished"
