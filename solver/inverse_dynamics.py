@@ -66,19 +66,3 @@ def joint_torques(
             qd[i] - qd[i - 1]
         )
     return total[:N_LINKS] - passive
-
-
-def ground_reaction(
-    body: Body, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, seat_force: np.ndarray
-) -> np.ndarray:
-    """Force of the ground on the chain at the ankle plus the feet's weight, N."""
-    e = np.stack([np.sin(q), np.cos(q)], axis=1)
-    e_perp = np.stack([np.cos(q), -np.sin(q)], axis=1)
-    acc_joint = np.zeros(2)
-    total = np.zeros(2)
-    for i in range(N_LINKS):
-        tangential = qdd[i] * e_perp[i] - qd[i] ** 2 * e[i]
-        total += body.mass_kg[i] * (acc_joint + body.com_m[i] * tangential)
-        acc_joint = acc_joint + body.length_m[i] * tangential
-    weight = np.array([0.0, GRAVITY_M_S2])
-    return total + body.total_mass_kg * weight - np.asarray(seat_force)

@@ -101,12 +101,12 @@ def outputs(sol: Solution) -> dict[str, float]:
     """Peak |torque| per joint, peak vertical GRF and seat-off time (interpolated between nodes)."""
     out = {f"peak_torque_Nm:{j}": float(np.abs(sol.torque[:, JOINTS.index(j)]).max()) for j in OUTPUT_JOINTS}
     out["peak_grf_N"] = float(sol.grf[:, 1].max())
-    fy, limit = sol.seat[:, 1], SEAT_OFF_SHARE_OF_BW * sol.bw
+    fy, limit = sol.seat[:, 1], SEAT_OFF_SHARE_OF_BW * sol.weight_N
     below = np.nonzero(fy[1:] < limit)[0]
     if below.size:
         k = int(below[0]) + 1
         frac = (fy[k - 1] - limit) / (fy[k - 1] - fy[k])
-        out["seat_off_s"] = float(sol.t[k - 1] + frac * (sol.t[k] - sol.t[k - 1]))
+        out["seat_off_s"] = float(sol.time_s[k - 1] + frac * (sol.time_s[k] - sol.time_s[k - 1]))
     else:
         out["seat_off_s"] = float("nan")
     return out

@@ -82,6 +82,7 @@ END_OF_EXTENSION_SHARE = 0.05  # hip extension ends when its speed falls below 5
 # The centre of pressure is reported where the feet carry at least this vertical force (below it M / F_y is
 # noise over nothing; the physical variant's constraint makes M vanish with F_y there).
 LOADED_FOOT_N = 1.0
+ANKLE, HIP = JOINTS.index("ankle"), JOINTS.index("hip")
 # The points of joint_positions_m: the six joints and the top of the head (solver/dynamics.py "points").
 POINTS = (*JOINTS, "head_top")
 # Inside the foot within this distance: the constraint holds to IPOPT's tolerance, not to the last digit.
@@ -133,7 +134,13 @@ def seat_off_node(seat_fy: np.ndarray, weight_N: float) -> int | None:
 
 @dataclass
 class Solution:
-    """A solved scenario; `sample(name)` gives any trajectory as an array over the N+1 nodes."""
+    """A solved scenario; `sample(name)` gives any trajectory as an array over the N+1 nodes.
+
+    Arrays over the nodes (rows), named with their units; the notation of solver/dynamics.py in brackets:
+    time_s (t), step_s (h); joint_angle_rad, joint_velocity_rad_s (r, r'): relative, anatomical signs, per joint;
+    link_angle_rad, link_velocity_rad_s (q, q'): absolute from the vertical, per link; control_Nm (u): the joint
+    torques in the NLP's sign, and torque = control_Nm * EXTENSOR_SIGN (extensor positive); params (p): the
+    LAYOUT parameter vector; weight_N: body weight (BW)."""
 
     scenario: Scenario
     raw: RawSolution
@@ -143,12 +150,14 @@ class Solution:
     def __post_init__(self) -> None:
         c = self.raw.conditions
         n = self.scenario.num_nodes
-        self.h = self.scenario.duration_s / n
-        self.t = np.linspace(0.0, self.scenario.duration_s, n + 1)
+        self.step_s = self.scenario.duration_s / n
+        self.time_s = np.linspace(0.0, self.scenario.duration_s, n + 1)
         r, u = self.raw.problem.views.split(self.raw.w)
-        self.r, self.u = r, u
-        self.q = absolute(r)
-        self.p = c.params(self.raw.chosen.stages[-1].contact_width_m)  # LAYOUT only: point-wise functions
+        self.joint_angle_rad, self.control_Nm = r, u
+        self.link_angle_rad = absolute(r)
+        self.params = c.params(
+            self.raw.chosen.stages[-1].contact_width_m
+        )  # LAYOUT only: point-wise functions
         self.device_u = c.device()  # a profile device's torques per node, sign of u (zeros without one)
         self.body = c.body
         self._derive()
@@ -156,13 +165,13 @@ class Solution:
     # --- derived trajectories
     def _derive(self) -> None:
         f = _functions()
-        h, q = self.h, self.q
+        h, q = self.step_s, self.link_angle_rad
         v = np.zeros_like(q)
         v[1:-1] = (q[2:] - q[:-2]) / (2 * h)  # the end velocities are zero (discrete Legendre conditions)
-        self.v = v
-        self.r_dot = np.zeros_like(self.r)
-        self.r_dot[1:-1] = (self.r[2:] - self.r[:-2]) / (2 * h)
-        pts = [f["points"](qk, self.p) for qk in q]
+        self.link_velocity_rad_s = v
+        self.joint_velocity_rad_s = np.zeros_like(self.joint_angle_rad)
+        self.joint_velocity_rad_s[1:-1] = (self.joint_angle_rad[2:] - self.joint_angle_rad[:-2]) / (2 * h)
+        pts = [f["points"](qk, self.params) for qk in q]
         self.joints = np.array([np.asarray(j) for j, _ in pts])  # (N+1, 2, 7)
         coms = np.array([np.asarray(cm) for _, cm in pts])  # (N+1, 2, 6)
         m = self.body.mass_kg
@@ -174,11 +183,16 @@ class Solution:
         acc[1:-1] = (coms[2:] - 2 * coms[1:-1] + coms[:-2]) / h**2  # ends are static equilibria
         # The seat force the dynamics applied: at each interval's midpoint, and at the nodes their mean.
         q_mid, v_mid = 0.5 * (q[1:] + q[:-1]), (q[1:] - q[:-1]) / h
-        self.t_mid = 0.5 * (self.t[1:] + self.t[:-1])
+        self.t_mid = 0.5 * (self.time_s[1:] + self.time_s[:-1])
         self.seat_mid = np.array(
-            [np.asarray(f["seat_force"](qk, vk, self.p)).ravel() for qk, vk in zip(q_mid, v_mid, strict=True)]
+            [
+                np.asarray(f["seat_force"](qk, vk, self.params)).ravel()
+                for qk, vk in zip(q_mid, v_mid, strict=True)
+            ]
         )
-        at_rest = [np.asarray(f["seat_force"](q[k], np.zeros(q.shape[1]), self.p)).ravel() for k in (0, -1)]
+        at_rest = [
+            np.asarray(f["seat_force"](q[k], np.zeros(q.shape[1]), self.params)).ravel() for k in (0, -1)
+        ]
         self.seat = np.vstack([at_rest[0], 0.5 * (self.seat_mid[1:] + self.seat_mid[:-1]), at_rest[1]])
         weight = np.array([0.0, GRAVITY_M_S2])
         self.grf = (
@@ -186,24 +200,24 @@ class Solution:
             + self.body.feet_mass_kg * weight
             - self.seat
         )
-        self.bw = self.body.weight_N
+        self.weight_N = self.body.weight_N
         # The foot's balance about the ankle: the floor's moment M = x_cop F_y.
         self.floor_moment = (
-            -self.u[:, 0]
+            -self.control_Nm[:, ANKLE]
             - self.foot.ankle_height_m * self.grf[:, 0]
             + self.foot.com_x_m * self.body.feet_mass_kg * GRAVITY_M_S2
         )
         with np.errstate(divide="ignore", invalid="ignore"):
             self.cop = np.where(self.grf[:, 1] > LOADED_FOOT_N, self.floor_moment / self.grf[:, 1], np.nan)
-        self.torque = self.u * EXTENSOR_SIGN
+        self.torque = self.control_Nm * EXTENSOR_SIGN
         self.device_torque = self.device_u * EXTENSOR_SIGN  # extensor positive, as applied (clipped)
 
     def sample(self, name: str) -> np.ndarray:
         """Trajectories by name: t_s, pct, angle_deg:<joint>, velocity_deg_s:<joint>, torque_Nm:<joint>,
         link_angle_deg:<link>, com_x_m, com_y_m, seat_fx_N, seat_fy_N, grf_x_N, grf_y_N, cop_x_m."""
         simple = {
-            "t_s": self.t,
-            "pct": 100 * self.t / self.scenario.duration_s,
+            "t_s": self.time_s,
+            "pct": 100 * self.time_s / self.scenario.duration_s,
             "com_x_m": self.com[:, 0],
             "com_y_m": self.com[:, 1],
             "seat_fx_N": self.seat[:, 0],
@@ -216,24 +230,24 @@ class Solution:
             return simple[name]
         kind, _, part = name.partition(":")
         if kind == "angle_deg":
-            return self.r[:, JOINTS.index(part)] * RAD2DEG
+            return self.joint_angle_rad[:, JOINTS.index(part)] * RAD2DEG
         if kind == "velocity_deg_s":
-            return self.r_dot[:, JOINTS.index(part)] * RAD2DEG
+            return self.joint_velocity_rad_s[:, JOINTS.index(part)] * RAD2DEG
         if kind == "torque_Nm":
             return self.torque[:, JOINTS.index(part)]
         if kind == "link_angle_deg":
-            return self.q[:, LINKS.index(part)] * RAD2DEG
+            return self.link_angle_rad[:, LINKS.index(part)] * RAD2DEG
         raise KeyError(f"no trajectory named {name!r}")
 
     # --- events and peaks
     def phases(self) -> Phases:
-        t, pct = self.t, 100 * self.t / self.scenario.duration_s
-        k_off = seat_off_node(self.seat[:, 1], self.bw)
+        t, pct = self.time_s, 100 * self.time_s / self.scenario.duration_s
+        k_off = seat_off_node(self.seat[:, 1], self.weight_N)
         k_df = k_ext = None
         if k_off is not None:
-            ankle = self.r[:, 0]
+            ankle = self.joint_angle_rad[:, ANKLE]  # dorsiflexion
             k_df = k_off + int(np.argmax(ankle[k_off:]))
-            hip_speed = self.r_dot[:, 2]  # hip flexion rate: negative while extending
+            hip_speed = self.joint_velocity_rad_s[:, HIP]  # hip flexion rate: negative while extending
             k_peak = k_df + int(np.argmin(hip_speed[k_df:]))
             peak = hip_speed[k_peak]
             after = np.nonzero(hip_speed[k_peak:] > END_OF_EXTENSION_SHARE * peak)[0]
@@ -253,8 +267,8 @@ class Solution:
         joints = {}
         for i, j in enumerate(JOINTS):
             tq = self.torque[:, i]
-            ang = self.r[:, i] * RAD2DEG
-            vel = self.r_dot[:, i] * RAD2DEG
+            ang = self.joint_angle_rad[:, i] * RAD2DEG
+            vel = self.joint_velocity_rad_s[:, i] * RAD2DEG
             joints[j] = JointPeaks(
                 max_extensor_torque_Nm=float(tq.max()),
                 max_flexor_torque_Nm=float(-tq.min()),
@@ -266,7 +280,7 @@ class Solution:
         return Peaks(
             joints=joints,
             grf_vertical_max_N=float(self.grf[:, 1].max()),
-            grf_vertical_max_bw=float(self.grf[:, 1].max() / self.bw),
+            grf_vertical_max_bw=float(self.grf[:, 1].max() / self.weight_N),
             seat_force_max_N=float(self.seat[:, 1].max()),
             trunk_flexion_max_deg=float(self.trunk_flexion_deg().max()),
         )
@@ -279,12 +293,12 @@ class Solution:
     def person_effort_by_joint(self) -> np.ndarray:
         """Per joint, the integral over time of the person's squared torque, N^2 m^2 s (trapezoidal)."""
         sq = self.person_torque() ** 2
-        return self.h * (sq.sum(axis=0) - 0.5 * (sq[0] + sq[-1]))
+        return self.step_s * (sq.sum(axis=0) - 0.5 * (sq[0] + sq[-1]))
 
     def person_effort(self) -> float:
         """Integral over time of the sum of the person's squared joint torques, N^2 m^2 s (trapezoidal)."""
         sq = np.sum(self.person_torque() ** 2, axis=1)
-        return float(self.h * (sq.sum() - 0.5 * (sq[0] + sq[-1])))
+        return float(self.step_s * (sq.sum() - 0.5 * (sq[0] + sq[-1])))
 
     def assistance(self) -> Assistance | None:
         """What an assistive device takes over: its torques, the person's, and the reductions against the same
@@ -370,7 +384,7 @@ class Solution:
         for run in self.raw.starts:
             n = run.num_nodes or self.scenario.num_nodes
             if n not in seat_off:
-                seat_off[n] = _seat_off_finder(self.scenario.with_changes(num_nodes=n), self.p)
+                seat_off[n] = _seat_off_finder(self.scenario.with_changes(num_nodes=n), self.params)
             out.append(
                 Basin(
                     start=run.start,
@@ -397,7 +411,7 @@ class Solution:
             cop_beyond_heel_max_m=behind,
             cop_beyond_toe_max_m=ahead,
             min_vertical_grf_N=float(self.grf[:, 1].min()),
-            min_vertical_grf_bw=float(self.grf[:, 1].min() / self.bw),
+            min_vertical_grf_bw=float(self.grf[:, 1].min() / self.weight_N),
             floor_friction_margin_min_N=float(-slip.max()),
             seat_friction_coefficient=SEAT_FRICTION,
             floor_friction_coefficient=FLOOR_FRICTION,
@@ -405,7 +419,7 @@ class Solution:
 
     def trunk_flexion_deg(self) -> np.ndarray:
         """Absolute trunk flexion: the hip-to-neck line (P_3 to P_6) from the vertical, forward positive."""
-        d = self.joints[:, :, 5] - self.joints[:, :, 2]
+        d = self.joints[:, :, POINTS.index("neck")] - self.joints[:, :, POINTS.index("hip")]
         return np.arctan2(d[:, 0], d[:, 1]) * RAD2DEG
 
     # --- the typed result
@@ -419,31 +433,31 @@ class Solution:
             scenario=self.scenario.canonical(),
             scenario_id=self.scenario.scenario_id(),
             body=BodyParameters(**self.body.as_dict()),
-            time_s=self.t.tolist(),
-            time_pct=(100 * self.t / self.scenario.duration_s).tolist(),
+            time_s=self.time_s.tolist(),
+            time_pct=(100 * self.time_s / self.scenario.duration_s).tolist(),
             joints=list(JOINTS),
-            angle_deg=per_joint(self.r * RAD2DEG),
+            angle_deg=per_joint(self.joint_angle_rad * RAD2DEG),
             angle_names={j: f"{j}_{ANGLE_NAMES[j]}" for j in JOINTS},
-            angular_velocity_deg_s=per_joint(self.r_dot * RAD2DEG),
+            angular_velocity_deg_s=per_joint(self.joint_velocity_rad_s * RAD2DEG),
             torque_Nm=per_joint(self.torque),
             torque_Nm_per_kg=per_joint(self.torque / mass),
-            link_angle_deg={lk: (self.q[:, i] * RAD2DEG).tolist() for i, lk in enumerate(LINKS)},
+            link_angle_deg={lk: (self.link_angle_rad[:, i] * RAD2DEG).tolist() for i, lk in enumerate(LINKS)},
             trunk_flexion_deg=self.trunk_flexion_deg().tolist(),
             joint_positions_m=JointPositions(
                 x=self.joints[:, 0, :].tolist(), y=self.joints[:, 1, :].tolist(), points=list(POINTS)
             ),
             com_m=xy(self.com),
             seat_force_N=xy(self.seat),
-            seat_force_bw=xy(self.seat / self.bw),
+            seat_force_bw=xy(self.seat / self.weight_N),
             grf_N=xy(self.grf),
-            grf_bw=xy(self.grf / self.bw),
+            grf_bw=xy(self.grf / self.weight_N),
             seat_force_interval_N=IntervalForce(
                 time_s=self.t_mid.tolist(), x=self.seat_mid[:, 0].tolist(), y=self.seat_mid[:, 1].tolist()
             ),
             cop_x_m=[None if np.isnan(c) else float(c) for c in self.cop],
             foot=FootGeometry(**self.foot.as_dict()),
             balance=self.balance(),
-            body_weight_N=self.bw,
+            body_weight_N=self.weight_N,
             assistance=self.assistance(),
             phases=self.phases(),
             peaks=self.peaks(),
@@ -507,14 +521,14 @@ class Solution:
         fn = interval_function().map(n)
         d = self.device_u
         a, b, *_ = fn(
-            self.q[:-1].T,
-            self.q[1:].T,
-            self.u[:-1].T,
-            self.u[1:].T,
+            self.link_angle_rad[:-1].T,
+            self.link_angle_rad[1:].T,
+            self.control_Nm[:-1].T,
+            self.control_Nm[1:].T,
             d[:-1].T,
             d[1:].T,
-            np.tile(self.p, (n, 1)).T,
+            np.tile(self.params, (n, 1)).T,
         )
         a, b = np.asarray(a), np.asarray(b)
-        res = np.hstack([a[:, :1], b[:, :-1] + a[:, 1:], b[:, -1:]]) / self.h
+        res = np.hstack([a[:, :1], b[:, :-1] + a[:, 1:], b[:, -1:]]) / self.step_s
         return float(np.abs(res).max())

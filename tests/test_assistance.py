@@ -134,8 +134,8 @@ def test_knee_profile_is_played_clipped_and_unloads_the_person(solved):
     # ...and the person's torque alone does not
     knee = 1
     person_only = copy.copy(sol)  # the shared solution stays as it is (its arrays are read-only)
-    person_only.u = sol.u.copy()
-    person_only.u[:, knee] -= sol.device_u[:, knee]
+    person_only.control_Nm = sol.control_Nm.copy()
+    person_only.control_Nm[:, knee] -= sol.device_u[:, knee]
     assert person_only.dynamics_residual() > 1.0
     # against the same scenario without the device (the same id as the plain scenario's)
     plain = solved(num_nodes=50).to_dict()

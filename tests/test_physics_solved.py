@@ -6,10 +6,10 @@ import copy
 import numpy as np
 import pytest
 
-from solver.body import JOINTS, LINKS
+from solver.body import GRAVITY_M_S2, JOINTS, LINKS, N_LINKS, Body
 from solver.conditions import EXTENSOR_SIGN
 from solver.dynamics import continuous_functions
-from solver.inverse_dynamics import ground_reaction, joint_torques
+from solver.inverse_dynamics import joint_torques
 
 pytestmark = pytest.mark.slow
 F = continuous_functions()
@@ -23,8 +23,8 @@ def test_discrete_euler_lagrange_residual_is_at_solver_tolerance(solved):
     assert sol.dynamics_residual() < 1e-4
     # and the check can fail: a perturbed torque history breaks the DEL (on a copy: the fixture is shared)
     perturbed = copy.copy(sol)
-    perturbed.u = sol.u.copy()
-    perturbed.u[40, 1] += 1.0
+    perturbed.control_Nm = sol.control_Nm.copy()
+    perturbed.control_Nm[40, 1] += 1.0
     assert perturbed.dynamics_residual() > 0.1
     assert sol.dynamics_residual() < 1e-4
 
@@ -33,13 +33,13 @@ def test_start_and_end_are_static_equilibria(solved):
     sol = solved()
     zero = np.zeros(6)
     for k in (0, -1):
-        seat = np.asarray(F["seat_force"](sol.q[k], zero, sol.p)).ravel()
-        statics = joint_torques(sol.body, sol.q[k], zero, zero, seat_force=seat)
-        assert np.allclose(sol.u[k], statics, atol=1e-6)
+        seat = np.asarray(F["seat_force"](sol.link_angle_rad[k], zero, sol.params)).ravel()
+        statics = joint_torques(sol.body, sol.link_angle_rad[k], zero, zero, seat_force=seat)
+        assert np.allclose(sol.control_Nm[k], statics, atol=1e-6)
     # the Legendre conditions: zero momentum at both ends, so the first and last steps are small (O(h^2))
-    largest_step = np.abs(np.diff(sol.q, axis=0)).max()
-    assert np.abs(sol.q[1] - sol.q[0]).max() < 0.1 * largest_step
-    assert np.abs(sol.q[-1] - sol.q[-2]).max() < 0.1 * largest_step
+    largest_step = np.abs(np.diff(sol.link_angle_rad, axis=0)).max()
+    assert np.abs(sol.link_angle_rad[1] - sol.link_angle_rad[0]).max() < 0.1 * largest_step
+    assert np.abs(sol.link_angle_rad[-1] - sol.link_angle_rad[-2]).max() < 0.1 * largest_step
 
 
 def _exported(result):
@@ -50,6 +50,21 @@ def _exported(result):
     grf = np.array([result["grf_N"]["x"], result["grf_N"]["y"]]).T
     h = result["time_s"][1] - result["time_s"][0]
     return q, u, seat, grf, h
+
+
+def ground_reaction(body: Body, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, seat_force: np.ndarray) -> np.ndarray:
+    """Force of the ground on the chain at the ankle plus the feet's weight, N: Newton's law over the links'
+    centres of mass, independent of the solver's GRF (kept here, the one place that uses it)."""
+    e = np.stack([np.sin(q), np.cos(q)], axis=1)
+    e_perp = np.stack([np.cos(q), -np.sin(q)], axis=1)
+    acc_joint = np.zeros(2)
+    total = np.zeros(2)
+    for i in range(N_LINKS):
+        tangential = qdd[i] * e_perp[i] - qd[i] ** 2 * e[i]
+        total += body.mass_kg[i] * (acc_joint + body.com_m[i] * tangential)
+        acc_joint = acc_joint + body.length_m[i] * tangential
+    weight = np.array([0.0, GRAVITY_M_S2])
+    return total + body.total_mass_kg * weight - np.asarray(seat_force)
 
 
 def _id_error(sol):
@@ -67,7 +82,7 @@ def _id_error(sol):
 
 def test_inverse_dynamics_from_the_exported_forces_agree_and_converge_at_second_order(solved):
     (coarse, coarse_grf), (fine, fine_grf) = _id_error(solved(num_nodes=50)), _id_error(solved(num_nodes=100))
-    peak = np.abs(solved(num_nodes=100).u).max()
+    peak = np.abs(solved(num_nodes=100).control_Nm).max()
     assert fine < 0.02 * peak
     ratio = coarse / fine
     assert 2.5 < ratio < 6.5, (coarse, fine, ratio)

@@ -160,11 +160,6 @@ def write_progress(conn: Redis, scenario_id: str, progress: dict[str, Any], ttl_
     conn.set(progress_key(scenario_id), dumps(progress), ex=ttl_s or None)
 
 
-def read_progress(conn: Redis, scenario_id: str) -> dict[str, Any] | None:
-    raw = conn.get(progress_key(scenario_id))
-    return None if raw is None else json.loads(raw)
-
-
 def clear_attempt(conn: Redis, scenario_id: str) -> None:
     """Forget a previous attempt's failure and progress (before a resubmission)."""
     conn.delete(failure_key(scenario_id), progress_key(scenario_id))
