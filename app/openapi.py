@@ -13,6 +13,15 @@ from app.api.responses import INVALID, PROBLEM, UNAUTHORIZED
 from app.config import get_settings
 from app.schemas import FieldErrorPublic, ProblemPublic, ValidationProblemPublic
 from app.security import SECURITY_SCHEME
+from solver.scenario import (
+    DEFAULT_MODEL_VARIANT,
+    DEFAULT_SHANK_ANGLE_DEG,
+    LABEL_MAX_CHARS,
+    LABEL_PATTERN,
+    MODEL_VARIANTS,
+    RANGES,
+)
+from solver.strength import STRENGTH_RANGES
 
 # The handlers are named <verb>_<resource> (create_, read_; head_ for a HEAD): the operationIds published before
 # they were (issue 14) are kept, so that generated clients keep their method names. A new route gets FastAPI's
@@ -52,6 +61,30 @@ def _problem_schemas() -> dict[str, Any]:
     return out
 
 
+# The scenario's documentation extras, here and not in the numerics: per field its range, unit (x-unit) and an
+# example, from solver.scenario's RANGES and solver.strength's STRENGTH_RANGES (where the ranges live); the
+# device profile's example.
+PROFILE_EXAMPLE = {"knee": {"points": [[0, 0], [20, 40], [60, 40], [100, 0]], "limit_Nm": 30}}
+_FIELD_EXAMPLES: dict[str, Any] = {"shank_angle_deg": DEFAULT_SHANK_ANGLE_DEG[DEFAULT_MODEL_VARIANT]}
+
+
+def _scenario_extras(schemas: dict[str, Any]) -> None:
+    props = schemas["ScenarioCreate"]["properties"]
+    for name, (lo, hi, unit, default) in RANGES.items():
+        example = _FIELD_EXAMPLES.get(name, default if default is not None else lo)
+        props[name].update({"minimum": float(lo), "maximum": float(hi), "examples": [example]})
+        if unit:
+            props[name]["x-unit"] = unit
+    for name, (lo, hi, unit) in STRENGTH_RANGES.items():
+        props[name].update({"minimum": float(lo), "maximum": float(hi), "x-unit": unit})
+    props["model_variant"].update({"enum": list(MODEL_VARIANTS), "examples": [DEFAULT_MODEL_VARIANT]})
+    props["label"].update({"maxLength": LABEL_MAX_CHARS, "pattern": LABEL_PATTERN})
+    props["assist_profile"]["examples"] = [PROFILE_EXAMPLE]
+    joint = schemas["JointProfile"]["properties"]
+    joint["points"]["examples"] = [PROFILE_EXAMPLE["knee"]["points"]]
+    joint["limit_Nm"]["examples"] = [30.0]
+
+
 def build_openapi(app: FastAPI) -> dict[str, Any]:
     if app.openapi_schema:
         return app.openapi_schema
@@ -79,6 +112,7 @@ def build_openapi(app: FastAPI) -> dict[str, Any]:
     for name in ("HTTPValidationError", "ValidationError"):
         schemas.pop(name, None)
     schemas.update(_problem_schemas())
+    _scenario_extras(schemas)
     if keys_required:
         doc["components"]["securitySchemes"] = {"ApiKey": SECURITY_SCHEME}
     app.openapi_schema = doc

@@ -308,7 +308,6 @@ class JointProfile(BaseModel):
         ),
         min_length=PROFILE_POINTS_RANGE[0],
         max_length=PROFILE_POINTS_RANGE[1],
-        examples=[[[0, 0], [20, 40], [60, 40], [100, 0]]],
     )
     limit_Nm: float = Field(
         description=(
@@ -317,7 +316,6 @@ class JointProfile(BaseModel):
         ),
         gt=0.0,
         le=PROFILE_LIMIT_MAX_NM,
-        examples=[30.0],
     )
 
     def canonical(self) -> dict[str, Any]:
@@ -373,7 +371,6 @@ def _strength_field(name: str, description: str) -> Any:
         Field(
             None,
             description=f"{description} ({_fmt(lo)} to {_fmt(hi)} {unit}); null = not measured.",
-            json_schema_extra={"minimum": lo, "maximum": hi, "x-unit": unit},
         ),
     ]
 
@@ -384,18 +381,6 @@ def canonical_float(v: float) -> float:
     return float(f"{v:.12g}") + 0.0
 
 
-def _example(name: str, example: float | None = None) -> dict[str, Any]:
-    lo, hi, unit, default = RANGES[name]
-    extra: dict[str, Any] = {
-        "minimum": lo,
-        "maximum": hi,
-        "examples": [example if example is not None else default if default is not None else lo],
-    }
-    if unit:
-        extra["x-unit"] = unit
-    return {"json_schema_extra": extra}
-
-
 class Scenario(BaseModel):
     """A sit-to-stand scenario. Immutable; `canonical()` and `scenario_id()` define the cache key."""
 
@@ -404,7 +389,7 @@ class Scenario(BaseModel):
     duration_s: Annotated[
         float,
         _number("duration_s"),
-        Field(1.8, description="Time from the start of the rise to standing, s.", **_example("duration_s")),
+        Field(1.8, description="Time from the start of the rise to standing, s."),
     ]
     seat_height_pct: Annotated[
         float,
@@ -412,7 +397,6 @@ class Scenario(BaseModel):
         Field(
             100.0,
             description="Seat (hip contact) height as % of knee height; 100 = thigh horizontal.",
-            **_example("seat_height_pct"),
         ),
     ]
     knee_effort_weight: Annotated[
@@ -421,15 +405,12 @@ class Scenario(BaseModel):
         Field(
             1.0,
             description="The paper's alpha_2 (Eq. 11): cost weight of knee torque; higher = weaker knee.",
-            **_example("knee_effort_weight"),
         ),
     ]
     knee_strength_pct: Annotated[
         float,
         _number("knee_strength_pct"),
-        Field(
-            100.0, description="Knee torque bound as % of a healthy adult's.", **_example("knee_strength_pct")
-        ),
+        Field(100.0, description="Knee torque bound as % of a healthy adult's."),
     ]
     trunk_flexion_deg: Annotated[
         float,
@@ -437,7 +418,6 @@ class Scenario(BaseModel):
         Field(
             0.0,
             description="Trunk flexion in the seated start pose, deg (0 = upright).",
-            **_example("trunk_flexion_deg"),
         ),
     ]
     body_mass_kg: Annotated[
@@ -446,7 +426,6 @@ class Scenario(BaseModel):
         Field(
             None,
             description="Body mass, kg; null with body_height_m null = the paper's Table 1 body.",
-            **_example("body_mass_kg"),
         ),
     ]
     body_height_m: Annotated[
@@ -455,13 +434,12 @@ class Scenario(BaseModel):
         Field(
             None,
             description="Body height, m; null with body_mass_kg null = the paper's Table 1 body.",
-            **_example("body_height_m"),
         ),
     ]
     num_nodes: Annotated[
         int,
         _number("num_nodes", integer=True),
-        Field(100, description="Time nodes of the discretization.", **_example("num_nodes")),
+        Field(100, description="Time nodes of the discretization."),
     ]
     shank_angle_deg: Annotated[
         float | None,
@@ -473,7 +451,6 @@ class Scenario(BaseModel):
                 "positive (feet set back behind the knees); null = the model variant's own (physical: "
                 f"{_fmt(DEFAULT_SHANK_ANGLE_DEG['physical'])}, paper: {_fmt(DEFAULT_SHANK_ANGLE_DEG['paper'])})."
             ),
-            **_example("shank_angle_deg", DEFAULT_SHANK_ANGLE_DEG[DEFAULT_MODEL_VARIANT]),
         ),
     ]
     model_variant: Annotated[
@@ -484,7 +461,6 @@ class Scenario(BaseModel):
             description="The formulation: "
             + "; ".join(f'"{k}" = {v}' for k, v in MODEL_VARIANTS.items())
             + ".",
-            json_schema_extra={"enum": list(MODEL_VARIANTS), "examples": [DEFAULT_MODEL_VARIANT]},
         ),
     ]
     assist_knee_pct: Annotated[
@@ -493,7 +469,6 @@ class Scenario(BaseModel):
         Field(
             0.0,
             description="An assistive device supplies this share of the knee torque, %; the person the rest.",
-            **_example("assist_knee_pct"),
         ),
     ]
     assist_hip_pct: Annotated[
@@ -502,7 +477,6 @@ class Scenario(BaseModel):
         Field(
             0.0,
             description="An assistive device supplies this share of the hip torque, %; the person the rest.",
-            **_example("assist_hip_pct"),
         ),
     ]
     assist_profile: Annotated[
@@ -519,7 +493,6 @@ class Scenario(BaseModel):
                 "joint has either a share (assist_knee_pct, assist_hip_pct) or a profile, not both. null (or an "
                 "object naming no joint) = none."
             ),
-            examples=[{"knee": {"points": [[0, 0], [20, 40], [60, 40], [100, 0]], "limit_Nm": 30}}],
         ),
     ]
     knee_extensor_torque_Nm: _strength_field(  # type: ignore[valid-type]
@@ -544,7 +517,6 @@ class Scenario(BaseModel):
         Field(
             None,
             description="A name for dashboards; not part of the cache key. Printable text: no control characters.",
-            json_schema_extra={"maxLength": LABEL_MAX_CHARS, "pattern": LABEL_PATTERN},
         ),
     ]
 
