@@ -306,7 +306,7 @@ def result_for(conn: Redis, sid: str, client: str | None = None) -> dict[str, An
 
 def typed_result_for(conn: Redis, sid: str, client: str | None = None) -> Result:
     """result_raw_for, as the typed result (solver/result.py)."""
-    return Result.model_validate_json(result_raw_for(conn, sid, client))
+    return Result.from_json(result_raw_for(conn, sid, client))
 
 
 def finished_results(conn: Redis, ids: list[str], client: str) -> list[dict[str, Any]]:

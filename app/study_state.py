@@ -81,7 +81,7 @@ class _Tally:
             self.failed += 1
             return {**out, "error": _MISSING, "status": "missing"}
         if st.status == "finished" and st.result_raw is not None:
-            s = point_summary(Result.model_validate_json(st.result_raw), pt["values"], sid)
+            s = point_summary(Result.from_json(st.result_raw), pt["values"], sid)
             self.summaries.append(s)
             self.new[sid] = store.dumps(s)
             self.finished += 1

@@ -9,6 +9,7 @@ nodes (`time_s`). Sign conventions are in `conventions` (solver/solution.py stat
 
 from __future__ import annotations
 
+import json
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
@@ -362,3 +363,9 @@ class Result(_Frozen):
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Result:
         return cls.model_validate(data)
+
+    @classmethod
+    def from_json(cls, raw: str | bytes) -> Result:
+        """A stored result, read with Python's json: it accepts the lone surrogate escapes that pydantic's own JSON
+        parser refuses (a result stored before the label rule may still carry its first submitter's label)."""
+        return cls.model_validate(json.loads(raw))

@@ -52,9 +52,9 @@ def test_worker_never_imports_app():
 
 
 def test_the_result_type_is_light():
-    """solver/result.py is what the app shares with the numerics: pydantic and typing only."""
+    """solver/result.py is what the app shares with the numerics: pydantic and the standard library only."""
     tops = {name.split(".")[0] for name in _imports(REPO / "solver" / "result.py")}
-    assert tops <= {"__future__", "typing", "pydantic"}, tops
+    assert tops <= {"__future__", "json", "typing", "pydantic"}, tops
 
 
 # The one solver module the shared worker modules may read: the time limit's single definition, which imports nothing.

@@ -45,7 +45,7 @@ _RESPONSES: dict[int | str, dict[str, Any]] = {
 
 
 def _response(coarse: Result, st: solves.SolveState, settings: Settings) -> Response:
-    fine = Result.model_validate_json(st.result_raw) if st.result_raw is not None else None
+    fine = Result.from_json(st.result_raw) if st.result_raw is not None else None
     body = ConvergencePublic.model_validate(convergence_report(coarse, st.id, fine, st.status))
     if st.status in ("finished", "failed"):
         return JSONResponse(body.model_dump(mode="json"), 200)
