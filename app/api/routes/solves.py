@@ -28,6 +28,7 @@ from app.errors import Problem
 from app.export import result_csv
 from app.schemas import ScenarioCreate, SolvePublic
 from app.security import admit
+from solver.result import Result
 
 router = APIRouter(prefix="/solves", tags=["solves"])
 
@@ -254,7 +255,7 @@ def read_result_csv(solve_id: SolveIdPath, conn: RedisDep) -> Response:
             slug="not-finished",
             solve_status=st.status,
         )
-    text = result_csv(json.loads(st.result_raw))
+    text = result_csv(Result.from_json(st.result_raw))
     return Response(
         text,
         media_type="text/csv; charset=utf-8",
