@@ -332,28 +332,7 @@ class Solution:
                 j: float(100.0 * np.mean(np.abs(asked) > limits[j].limit_Nm))
                 for j, (asked, _) in profiles.items()
             }
-        unassisted = reduction = None
-        if self.baseline is not None:
-            base = self.baseline
-            base_peaks = {j: float(np.abs(base.torque[:, i]).max()) for i, j in enumerate(JOINTS)}
-            base_effort = base.person_effort_by_joint()
-            unassisted = Unassisted(
-                scenario_id=base.scenario.scenario_id(),
-                person_peak_torque_Nm=base_peaks,
-                person_effort_N2m2s=base.person_effort(),
-                person_effort_by_joint_N2m2s={j: float(base_effort[i]) for i, j in enumerate(JOINTS)},
-            )
-            reduction = Reduction(
-                person_peak_torque={
-                    j: 100.0 * (1.0 - person_peaks[j] / base_peaks[j]) if base_peaks[j] > 0 else 0.0
-                    for j in JOINTS
-                },
-                person_effort=100.0 * (1.0 - self.person_effort() / base.person_effort()),
-                person_effort_by_joint={
-                    j: 100.0 * (1.0 - effort[i] / base_effort[i]) if base_effort[i] > 0 else 0.0
-                    for i, j in enumerate(JOINTS)
-                },
-            )
+        unassisted, reduction = self._against_baseline(person_peaks, effort)
         return Assistance(
             kind=used.pop() if len(used) == 1 else "mixed",
             kinds=kinds,
@@ -371,6 +350,35 @@ class Solution:
             unassisted=unassisted,
             reduction_pct=reduction,
         )
+
+    def _against_baseline(
+        self, person_peaks: dict[str, float], effort: np.ndarray
+    ) -> tuple[Unassisted | None, Reduction | None]:
+        """The unassisted scenario's peaks and effort, and what the device takes off them (None, None without a
+        baseline solve)."""
+        if self.baseline is None:
+            return None, None
+        base = self.baseline
+        base_peaks = {j: float(np.abs(base.torque[:, i]).max()) for i, j in enumerate(JOINTS)}
+        base_effort = base.person_effort_by_joint()
+        unassisted = Unassisted(
+            scenario_id=base.scenario.scenario_id(),
+            person_peak_torque_Nm=base_peaks,
+            person_effort_N2m2s=base.person_effort(),
+            person_effort_by_joint_N2m2s={j: float(base_effort[i]) for i, j in enumerate(JOINTS)},
+        )
+        reduction = Reduction(
+            person_peak_torque={
+                j: 100.0 * (1.0 - person_peaks[j] / base_peaks[j]) if base_peaks[j] > 0 else 0.0
+                for j in JOINTS
+            },
+            person_effort=100.0 * (1.0 - self.person_effort() / base.person_effort()),
+            person_effort_by_joint={
+                j: 100.0 * (1.0 - effort[i] / base_effort[i]) if base_effort[i] > 0 else 0.0
+                for i, j in enumerate(JOINTS)
+            },
+        )
+        return unassisted, reduction
 
     def chosen_iterations(self) -> int:
         """IPOPT iterations of the chosen answer's lineage: its start on the coarse grid and its refinements."""
