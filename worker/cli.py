@@ -13,6 +13,7 @@ import os
 import sys
 from typing import Any
 
+from solver.result import PhaseEvent, Result
 from solver.scenario import DEFAULT_MODEL_VARIANT, MODEL_VARIANTS, RANGES, Scenario
 from solver.strength import STRENGTH_RANGES
 
@@ -68,66 +69,67 @@ def _json_object(text: str) -> Any:
         raise argparse.ArgumentTypeError(f"not valid JSON ({exc})") from exc
 
 
-def _balance_line(result: dict[str, Any]) -> str:
+def _balance_line(result: Result) -> str:
     """Whether the feet could do what the rise asks of the floor (model 2.0's balance verdict)."""
-    bal, foot = result["balance"], result["foot"]
+    bal, foot = result.balance, result.foot
     where = (
         "within the foot"
-        if bal["cop_within_foot"]
-        else f"outside the foot (up to {100 * max(bal['cop_beyond_heel_max_m'], bal['cop_beyond_toe_max_m']):.1f} cm)"
+        if bal.cop_within_foot
+        else f"outside the foot (up to {100 * max(bal.cop_beyond_heel_max_m, bal.cop_beyond_toe_max_m):.1f} cm)"
     )
-    held = "held there by the model" if bal["cop_constrained"] else "not constrained (paper variant)"
+    held = "held there by the model" if bal.cop_constrained else "not constrained (paper variant)"
     return (
-        f"centre of pressure {where}, heel {100 * foot['heel_x_m']:+.1f} cm to toe {100 * foot['toe_x_m']:+.1f} cm "
-        f"of the ankle, {held}; least vertical floor force {bal['min_vertical_grf_bw']:.2f} BW"
+        f"centre of pressure {where}, heel {100 * foot.heel_x_m:+.1f} cm to toe {100 * foot.toe_x_m:+.1f} cm "
+        f"of the ankle, {held}; least vertical floor force {bal.min_vertical_grf_bw:.2f} BW"
     )
 
 
-def _summary(result: dict[str, Any]) -> str:
-    peaks = result["peaks"]
-    solver = result["solver"]
+def _summary(result: Result) -> str:
+    peaks, solver, strategy = result.peaks, result.solver, result.solver.strategy
     lines = [
-        f"scenario {result['scenario_id'][:12]}  body {result['body']['name']}  "
-        f"{result['body']['total_mass_kg']:.1f} kg",
+        f"scenario {result.scenario_id[:12]}  body {result.body.name}  {result.body.total_mass_kg:.1f} kg",
         f"{'joint':<10}{'peak |torque| N m':>19}{'N m/kg':>8}{'extensor':>10}{'flexor':>9}"
         f"{'peak deg/s':>12}{'ROM deg':>9}",
     ]
-    for joint, pk in peaks["joints"].items():
+    for joint, pk in peaks.joints.items():
         lines.append(
-            f"{joint:<10}{pk['peak_abs_torque_Nm']:>19.1f}{pk['peak_abs_torque_Nm_per_kg']:>8.2f}"
-            f"{pk['max_extensor_torque_Nm']:>10.1f}{pk['max_flexor_torque_Nm']:>9.1f}"
-            f"{pk['peak_abs_velocity_deg_s']:>12.1f}{pk['range_of_motion_deg']:>9.1f}"
+            f"{joint:<10}{pk.peak_abs_torque_Nm:>19.1f}{pk.peak_abs_torque_Nm_per_kg:>8.2f}"
+            f"{pk.max_extensor_torque_Nm:>10.1f}{pk.max_flexor_torque_Nm:>9.1f}"
+            f"{pk.peak_abs_velocity_deg_s:>12.1f}{pk.range_of_motion_deg:>9.1f}"
         )
-    ph = result["phases"]
 
-    def pct(name: str) -> str:
-        v = ph[name]["pct"]
-        return "n/a" if v is None else f"{v:.0f} %"
+    def pct(event: PhaseEvent) -> str:
+        return "n/a" if event.pct is None else f"{event.pct:.0f} %"
 
+    ph = result.phases
     lines += [
-        f"GRF peak {peaks['grf_vertical_max_N']:.0f} N ({peaks['grf_vertical_max_bw']:.2f} BW); "
-        f"trunk flexion peak {peaks['trunk_flexion_max_deg']:.1f} deg",
-        f"seat-off {pct('seat_off')}, max dorsiflexion {pct('max_dorsiflexion')}, "
-        f"end of extension {pct('end_of_extension')}",
+        f"GRF peak {peaks.grf_vertical_max_N:.0f} N ({peaks.grf_vertical_max_bw:.2f} BW); "
+        f"trunk flexion peak {peaks.trunk_flexion_max_deg:.1f} deg",
+        f"seat-off {pct(ph.seat_off)}, max dorsiflexion {pct(ph.max_dorsiflexion)}, "
+        f"end of extension {pct(ph.end_of_extension)}",
         _balance_line(result),
-        f"solver {solver['status']}: {solver['iterations']} iterations over "
-        f"{len({b['start'] for b in solver['strategy']['basins']})} starts and their refinements, chosen "
-        f"{solver['strategy']['chosen']['start']} on {solver['strategy']['chosen']['num_nodes']} nodes, "
-        f"objective {solver['objective']:.1f}, spread {100 * solver['strategy']['objective_spread']:.1f} %, "
-        f"{solver['wall_time_s']:.2f} s",
+        f"solver {solver.status}: {solver.iterations} iterations over "
+        f"{len({b.start for b in strategy.basins})} starts and their refinements, chosen "
+        f"{strategy.chosen.start} on {strategy.chosen.num_nodes} nodes, "
+        f"objective {solver.objective:.1f}, spread {100 * strategy.objective_spread:.1f} %, "
+        f"{solver.wall_time_s:.2f} s",
     ]
-    assist = result.get("assistance")
+    assist = result.assistance
     if assist:
-        for joint, kind in assist["kinds"].items():
-            line = f"device at the {joint} ({kind}): person's peak {assist['person_peak_torque_Nm'][joint]:.1f} N m"
-            if "reduction_pct" in assist:
-                red = assist["reduction_pct"]
+        for joint, kind in assist.kinds.items():
+            line = (
+                f"device at the {joint} ({kind}): person's peak {assist.person_peak_torque_Nm[joint]:.1f} N m"
+            )
+            if assist.reduction_pct is not None:
+                red = assist.reduction_pct
                 line += (
-                    f", {red['person_peak_torque'][joint]:.1f} % below unassisted; person's {joint} effort "
-                    f"{red['person_effort_by_joint'][joint]:.1f} % lower"
+                    f", {red.person_peak_torque[joint]:.1f} % below unassisted; person's {joint} effort "
+                    f"{red.person_effort_by_joint[joint]:.1f} % lower"
                 )
-            if kind == "profile":
-                line += f"; limit {assist['limit_Nm'][joint]:g} N m, saturated {assist['saturated_pct'][joint]:.0f} %"
+            if kind == "profile" and assist.limit_Nm is not None and assist.saturated_pct is not None:
+                line += (
+                    f"; limit {assist.limit_Nm[joint]:g} N m, saturated {assist.saturated_pct[joint]:.0f} %"
+                )
             lines.append(line)
     return "\n".join(lines)
 
@@ -152,11 +154,11 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     except SolveFailed as exc:
         print(f"solve failed ({exc.kind}): {exc.message}", file=sys.stderr)
         return 1
-    result = solution.to_dict()
+    result = solution.result()
     print(_summary(result))
     if args.output:
         with open(args.output, "w") as fh:
-            json.dump(result, fh, allow_nan=False)
+            json.dump(result.to_dict(), fh, allow_nan=False)
         print(f"result written to {args.output}")
     return 0
 
