@@ -1,6 +1,6 @@
 """Actuator requirements from a finished result: what an exoskeleton designer sizes a motor and gearbox with.
 
-Pure numerics over the result JSON (numpy only; no Redis, no solver).
+Pure numerics over the typed result (numpy and solver/result.py only; no Redis, no solver).
 
 Sign conventions (the result's): torque is extensor positive (ankle: plantarflexor positive); angles and angular
 velocities are flexion positive (ankle: dorsiflexion positive). The torque and the angle are thus of opposite sense
@@ -21,6 +21,8 @@ import math
 from typing import Any
 
 import numpy as np
+
+from solver.result import Result
 
 DEG2RAD = math.pi / 180.0
 CONVENTION = (
@@ -98,28 +100,16 @@ def joint_requirements(
     }
 
 
-def body_mass_kg(result: dict[str, Any]) -> float:
-    body = result.get("body") or {}
-    if body.get("total_mass_kg"):
-        return float(body["total_mass_kg"])
-    # fall back on the per-kg torques: torque / (torque per kg)
-    j = result["joints"][0]
-    for a, b in zip(result["torque_Nm"][j], result["torque_Nm_per_kg"][j], strict=True):
-        if b:
-            return float(a / b)
-    raise ValueError("the result carries no body mass")
-
-
-def actuator_table(result: dict[str, Any], points: bool = True) -> dict[str, Any]:
+def actuator_table(result: Result, points: bool = True) -> dict[str, Any]:
     """Per joint the requirements (and, with `points`, the torque-velocity-power samples)."""
-    t = np.asarray(result["time_s"], float)
-    mass = body_mass_kg(result)
+    t = np.asarray(result.time_s, float)
+    mass = result.body.total_mass_kg
     joints: dict[str, Any] = {}
-    for j in result["joints"]:
-        torque = np.asarray(result["torque_Nm"][j], float)
-        vel = np.asarray(result["angular_velocity_deg_s"][j], float)
-        peaks = result["peaks"]["joints"][j]
-        row: dict[str, Any] = joint_requirements(t, torque, result["angle_deg"][j], vel, peaks)
+    for j in result.joints:
+        torque = np.asarray(result.torque_Nm[j], float)
+        vel = np.asarray(result.angular_velocity_deg_s[j], float)
+        peaks = result.peaks.joints[j].model_dump()
+        row: dict[str, Any] = joint_requirements(t, torque, np.asarray(result.angle_deg[j]), vel, peaks)
         if points:
             row["torque_velocity"] = {
                 "extension_velocity_rad_s": (-vel * DEG2RAD).tolist(),
@@ -128,8 +118,8 @@ def actuator_table(result: dict[str, Any], points: bool = True) -> dict[str, Any
             }
         joints[j] = row
     return {
-        "solve_id": result.get("scenario_id"),
-        "label": result.get("label"),
+        "solve_id": result.scenario_id,
+        "label": result.label,
         "body_mass_kg": mass,
         "conventions": CONVENTION,
         "joints": joints,

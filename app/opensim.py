@@ -25,6 +25,8 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+from solver.result import Result
+
 DEG2RAD = math.pi / 180.0
 
 
@@ -62,25 +64,19 @@ def storage(name: str, columns: Sequence[tuple[str, Sequence[Any]]], in_degrees:
     return "\n".join(lines) + "\n"
 
 
-def _coordinate(result: dict[str, Any], joint: str) -> str:
-    return str(result.get("angle_names", {}).get(joint, f"{joint}_angle"))
-
-
-def states_sto(result: dict[str, Any], name: str = "states") -> str:
+def states_sto(result: Result, name: str = "states") -> str:
     """Joint angles (deg) and their speeds (deg/s, labelled `<coordinate>_u`), inDegrees=yes."""
-    cols: list[tuple[str, Sequence[Any]]] = [("time", result["time_s"])]
-    for j in result["joints"]:
-        cols.append((_coordinate(result, j), result["angle_deg"][j]))
-    for j in result["joints"]:
-        cols.append((f"{_coordinate(result, j)}_u", result["angular_velocity_deg_s"][j]))
+    coordinate = {j: result.angle_names.get(j, f"{j}_angle") for j in result.joints}
+    cols: list[tuple[str, Sequence[Any]]] = [("time", result.time_s)]
+    cols += [(coordinate[j], result.angle_deg[j]) for j in result.joints]
+    cols += [(f"{coordinate[j]}_u", result.angular_velocity_deg_s[j]) for j in result.joints]
     return storage(name, cols, in_degrees=True)
 
 
-def controls_sto(result: dict[str, Any], name: str = "controls") -> str:
+def controls_sto(result: Result, name: str = "controls") -> str:
     """Joint torques (N m, extensor positive; ankle plantarflexor positive), one column `<joint>_torque` each."""
-    cols: list[tuple[str, Sequence[Any]]] = [("time", result["time_s"])]
-    for j in result["joints"]:
-        cols.append((f"{j}_torque", result["torque_Nm"][j]))
+    cols: list[tuple[str, Sequence[Any]]] = [("time", result.time_s)]
+    cols += [(f"{j}_torque", result.torque_Nm[j]) for j in result.joints]
     return storage(name, cols, in_degrees=False)
 
 
@@ -114,20 +110,17 @@ def _load(
     ]
 
 
-def forces_mot(result: dict[str, Any], name: str = "external_loads") -> str:
+def forces_mot(result: Result, name: str = "external_loads") -> str:
     """Ground reaction (`ground_` at the centre of pressure, on the floor: the ankle height below the ankle, as the
     model's foot balance puts it) and seat force (`seat_` at the hip joint), N and m, origin at the ankle."""
-    n = len(result["time_s"])
-    cop = _filled(result["cop_x_m"])
-    floor_y = -result["foot"]["ankle_height_m"] if result.get("foot") else 0.0
-    pos = result.get("joint_positions_m")
-    if pos is not None:
-        hip = pos["points"].index("hip")
-        hip_x = [row[hip] for row in pos["x"]]
-        hip_y = [row[hip] for row in pos["y"]]
-    else:
-        hip_x = hip_y = [0.0] * n
-    cols: list[tuple[str, Sequence[Any]]] = [("time", result["time_s"])]
-    cols += _load("ground_", result["grf_N"]["x"], result["grf_N"]["y"], cop, [floor_y] * n)
-    cols += _load("seat_", result["seat_force_N"]["x"], result["seat_force_N"]["y"], hip_x, hip_y)
+    n = len(result.time_s)
+    cop = _filled(result.cop_x_m)
+    floor_y = -result.foot.ankle_height_m
+    pos = result.joint_positions_m
+    hip = pos.points.index("hip")
+    hip_x = [row[hip] for row in pos.x]
+    hip_y = [row[hip] for row in pos.y]
+    cols: list[tuple[str, Sequence[Any]]] = [("time", result.time_s)]
+    cols += _load("ground_", result.grf_N.x, result.grf_N.y, cop, [floor_y] * n)
+    cols += _load("seat_", result.seat_force_N.x, result.seat_force_N.y, hip_x, hip_y)
     return storage(name, cols, in_degrees=False)

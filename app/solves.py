@@ -299,11 +299,6 @@ def result_raw_for(conn: Redis, sid: str, client: str | None = None) -> bytes:
     return finished_result_raw(conn, sid, label)
 
 
-def result_for(conn: Redis, sid: str, client: str | None = None) -> dict[str, Any]:
-    """result_raw_for, parsed."""
-    return json.loads(result_raw_for(conn, sid, client))
-
-
 def typed_result_for(conn: Redis, sid: str, client: str | None = None) -> Result:
     """result_raw_for, as the typed result (solver/result.py)."""
     return Result.from_json(result_raw_for(conn, sid, client))

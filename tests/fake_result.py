@@ -8,6 +8,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from solver.result import JointPeaks, Result
+
 JOINTS = ["ankle", "knee", "hip", "lumbar", "thoracic", "neck"]
 
 
@@ -67,3 +69,63 @@ def fake_result(
         res["foot"] = {"heel_x_m": -0.05, "toe_x_m": 0.2, "length_m": 0.25}
         res["balance"] = {"cop_constrained": True, "cop_within_foot": True, "min_vertical_grf_bw": 0.4}
     return res
+
+
+def as_result(partial: dict[str, Any]) -> Result:
+    """`partial` (a hand-made result: time_s and joints at least) as a whole typed result: every field it leaves
+    out is filled with zeros of the right shape (for the tests of code that reads `solver.result.Result`)."""
+    n, joints = len(partial["time_s"]), partial["joints"]
+    zeros = [0.0] * n
+    per_joint = {j: zeros for j in joints}
+    xy = {"x": zeros, "y": zeros}
+    peak = {k: 0.0 for k in JointPeaks.model_fields}
+    filler: dict[str, Any] = {
+        "scenario": {},
+        "scenario_id": "0" * 64,
+        "body": {
+            "name": "fake", "links": [], "mass_kg": [], "length_m": [], "com_from_lower_joint_m": [],
+            "inertia_kgm2": [], "joint_stiffness_Nm_rad": [], "joint_damping_Nms_rad": [], "feet_mass_kg": 0.0,
+            "total_mass_kg": 1.0,
+        },
+        "time_pct": zeros,
+        "angle_deg": per_joint,
+        "angle_names": {j: f"{j}_angle" for j in joints},
+        "angular_velocity_deg_s": per_joint,
+        "torque_Nm": per_joint,
+        "torque_Nm_per_kg": per_joint,
+        "link_angle_deg": {},
+        "trunk_flexion_deg": zeros,
+        "joint_positions_m": {"x": [[0.0] * 7] * n, "y": [[0.0] * 7] * n, "points": [*JOINTS, "head_top"]},
+        "com_m": xy, "seat_force_N": xy, "seat_force_bw": xy, "grf_N": xy, "grf_bw": xy,
+        "seat_force_interval_N": {"time_s": zeros[1:], "x": zeros[1:], "y": zeros[1:]},
+        "cop_x_m": [None] * n,
+        "foot": {"length_m": 0.25, "ankle_height_m": 0.07, "heel_x_m": -0.05, "toe_x_m": 0.2},
+        "balance": {
+            "cop_constrained": True, "cop_within_foot": True, "cop_beyond_heel_max_m": 0.0, "cop_beyond_toe_max_m": 0.0,
+            "min_vertical_grf_N": 0.0, "min_vertical_grf_bw": 0.0, "floor_friction_margin_min_N": 0.0,
+            "seat_friction_coefficient": 0.0, "floor_friction_coefficient": 0.0,
+        },
+        "body_weight_N": 9.81,
+        "phases": {e: {"t_s": None, "pct": None} for e in ("seat_off", "max_dorsiflexion", "end_of_extension")},
+        "peaks": {
+            "joints": {j: peak for j in joints}, "grf_vertical_max_N": 0.0, "grf_vertical_max_bw": 0.0,
+            "seat_force_max_N": 0.0, "trunk_flexion_max_deg": 0.0,
+        },
+        "torque_limits_Nm": {},
+        "solver": {
+            "status": "Solve_Succeeded", "success": True, "iterations": 0, "iterations_chosen": 0,
+            "iterations_all_starts": 0, "objective": 0.0, "max_dynamics_residual_Nm": 0.0, "wall_time_s": 0.0,
+            "compiled": False, "stages": [], "package_version": "x", "casadi_version": "x", "ipopt_version": "x",
+            "model_version": "x", "settings": {}, "ipopt_options": {},
+            "strategy": {
+                "starts": [], "chosen_start": "x", "chosen": {"start": "x", "num_nodes": n - 1, "iterations": 0},
+                "contact_widths_m": [], "objectives": {}, "converged": {}, "objective_spread": 0.0, "basins": [],
+                "path": "cold", "atlas_neighbours": [],
+            },
+        },
+    }
+    merged = {**filler, **partial}
+    for k, v in filler.items():  # a block given in part keeps the rest of the filler's (body, peaks, solver)
+        if isinstance(v, dict) and isinstance(partial.get(k), dict):
+            merged[k] = {**v, **partial[k]}
+    return Result.from_dict(merged)

@@ -8,12 +8,13 @@ import math
 
 import pytest
 
-from app import actuators, opensim
-from app import study_plan
+from app import actuators, opensim, study_plan
 from app.errors import Problem
 from app.study_schemas import STUDY_MAX_POINTS, StudyCreate, SweepField
+from solver.result import Result
 from solver.scenario import RANGES
 from solver.version import MODEL_VERSION, SOLVER_SETTINGS
+from tests.fake_result import as_result
 from tests.studies.opensim_reader import read_storage
 
 
@@ -28,7 +29,7 @@ def _peaks(ext: float, flex: float, per_kg: float, vel: float, rom: float) -> di
     }
 
 
-def _result() -> dict:
+def _result_data() -> dict:
     """Three nodes, 1 s apart; one joint 'knee' and an ankle, numbers chosen to be checked by hand."""
     return {
         "scenario_id": "ab" * 32,
@@ -64,6 +65,11 @@ def _result() -> dict:
     }
 
 
+def _result() -> Result:
+    """_result_data as a typed result (the fields these tests do not read filled in by as_result)."""
+    return as_result(_result_data())
+
+
 def test_actuator_numbers_match_a_hand_computation():
     tab = actuators.actuator_table(_result())
     knee, ankle = tab["joints"]["knee"], tab["joints"]["ankle"]
@@ -92,10 +98,10 @@ def test_actuator_numbers_match_a_hand_computation():
 
 def test_envelope_takes_the_worst_case_and_says_where():
     a = actuators.actuator_table(_result(), points=False)
-    r2 = _result()
+    r2 = _result_data()
     r2["torque_Nm"]["knee"] = [0.0, -50.0, 0.0]
     r2["peaks"]["joints"]["knee"] = _peaks(0.0, 50.0, 1.0, 2 * 180 / math.pi, 90.0)
-    b = actuators.actuator_table(r2, points=False)
+    b = actuators.actuator_table(as_result(r2), points=False)
     env = actuators.envelope([a, b], ["a", "b"])
     assert env["knee"]["peak_abs_torque_Nm"] == {"value": 50.0, "at": "b"}
     assert env["knee"]["peak_negative_power_W"]["value"] == pytest.approx(-100.0)

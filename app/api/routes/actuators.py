@@ -30,7 +30,9 @@ router = APIRouter(prefix="/solves", tags=["solves"])
     responses=FINISHED_ONLY,
 )
 def read_solve_actuators(solve_id: SolveIdPath, client: ClientDep, conn: RedisDep) -> ActuatorsPublic:
-    return ActuatorsPublic.model_validate(actuators.actuator_table(solves.result_for(conn, solve_id, client)))
+    return ActuatorsPublic.model_validate(
+        actuators.actuator_table(solves.typed_result_for(conn, solve_id, client))
+    )
 
 
 @router.get(
@@ -40,7 +42,7 @@ def read_solve_actuators(solve_id: SolveIdPath, client: ClientDep, conn: RedisDe
     responses=file_responses("text/csv", "CSV"),
 )
 def read_solve_actuators_csv(solve_id: SolveIdPath, conn: RedisDep) -> Response:
-    table = actuators.actuator_table(solves.result_for(conn, solve_id), points=False)
+    table = actuators.actuator_table(solves.typed_result_for(conn, solve_id), points=False)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["joint", *actuators.METRICS])
@@ -55,8 +57,8 @@ def read_solve_actuators_csv(solve_id: SolveIdPath, conn: RedisDep) -> Response:
     dependencies=[Depends(figure_slot)],  # a Plotly figure per request (app/limits.py)
 )
 def read_solve_actuators_figure(solve_id: SolveIdPath, client: ClientDep, conn: RedisDep) -> dict[str, Any]:
-    result = solves.result_for(conn, solve_id, client)
-    name = result.get("label") or solve_id[:8]
+    result = solves.typed_result_for(conn, solve_id, client)
+    name = result.label or solve_id[:8]
     return torque_velocity_figure(
         [actuators.actuator_table(result)], [str(name)], f"{name}: torque-velocity points"
     )

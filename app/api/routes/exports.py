@@ -69,7 +69,7 @@ def _opensim_route(
     named sts_<id>_<kind> inside, saved as sts-<id>-<file>."""
 
     def handler(solve_id: SolveIdPath, conn: RedisDep) -> Response:
-        text = writer(solves.result_for(conn, solve_id), name=f"sts_{solve_id[:12]}_{kind}")
+        text = writer(solves.typed_result_for(conn, solve_id), name=f"sts_{solve_id[:12]}_{kind}")
         return attachment(text, "text/plain; charset=utf-8", f"sts-{solve_id[:12]}-{file}")
 
     handler.__name__ = handler.__qualname__ = "read_" + file.replace(".", "_")

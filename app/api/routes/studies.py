@@ -26,6 +26,7 @@ from app.errors import Problem
 from app.limits import figure_slot
 from app.study_figures import study_figures, torque_velocity_figure
 from app.study_schemas import STUDY_MAX_POINTS, StudyActuatorsPublic, StudyCreate, StudyPublic
+from solver.result import Result
 
 router = APIRouter(prefix="/studies", tags=["studies"])
 
@@ -144,7 +145,7 @@ def _tables(
         )
     tables = []
     for pt, result in pairs:
-        tab = actuators.actuator_table(result, points=points)
+        tab = actuators.actuator_table(Result.from_dict(result), points=points)
         tab["index"], tab["values"] = pt["index"], pt["values"]
         tables.append(tab)
     return record, tables
