@@ -12,14 +12,15 @@ from __future__ import annotations
 import json
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict
 
 JointSeries = dict[str, list[float]]
 JointValues = dict[str, float]
 
 
 class _Frozen(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    # a field's description is the docstring under it (pydantic reads the source)
+    model_config = ConfigDict(frozen=True, extra="forbid", use_attribute_docstrings=True)
 
 
 class Conventions(_Frozen):
@@ -41,18 +42,25 @@ class Conventions(_Frozen):
 class BodyParameters(_Frozen):
     """The segment parameters the solve used (de Leva 1996, scaled), per link in `links` order."""
 
-    name: str = Field(description="the body model: the paper's subject or a scaled de Leva body")
+    name: str
+    """the body model: the paper's subject or a scaled de Leva body"""
     links: list[str]
-    mass_kg: list[float] = Field(description="segment masses, kg")
-    length_m: list[float] = Field(description="segment lengths, m")
-    com_from_lower_joint_m: list[float] = Field(description="centre of mass from the lower joint, m")
-    inertia_kgm2: list[float] = Field(
-        description="moment of inertia about the segment's centre of mass, kg m^2"
-    )
-    joint_stiffness_Nm_rad: list[float] = Field(description="passive joint stiffness, N m/rad")
-    joint_damping_Nms_rad: list[float] = Field(description="passive joint damping, N m s/rad")
-    feet_mass_kg: float = Field(description="mass of both feet (fixed to the floor), kg")
-    total_mass_kg: float = Field(description="total body mass, kg")
+    mass_kg: list[float]
+    """segment masses, kg"""
+    length_m: list[float]
+    """segment lengths, m"""
+    com_from_lower_joint_m: list[float]
+    """centre of mass from the lower joint, m"""
+    inertia_kgm2: list[float]
+    """moment of inertia about the segment's centre of mass, kg m^2"""
+    joint_stiffness_Nm_rad: list[float]
+    """passive joint stiffness, N m/rad"""
+    joint_damping_Nms_rad: list[float]
+    """passive joint damping, N m s/rad"""
+    feet_mass_kg: float
+    """mass of both feet (fixed to the floor), kg"""
+    total_mass_kg: float
+    """total body mass, kg"""
 
 
 class XY(_Frozen):
@@ -65,16 +73,21 @@ class XY(_Frozen):
 class IntervalForce(_Frozen):
     """The seat force the dynamics applied over each interval, at the intervals' midpoint times."""
 
-    time_s: list[float] = Field(description="midpoint times, s")
-    x: list[float] = Field(description="forward component, N")
-    y: list[float] = Field(description="vertical component, N")
+    time_s: list[float]
+    """midpoint times, s"""
+    x: list[float]
+    """forward component, N"""
+    y: list[float]
+    """vertical component, N"""
 
 
 class JointPositions(_Frozen):
     """Joint points per time node (x[k][i], y[k][i]: node k, point `points[i]`), m, origin at the ankle."""
 
-    x: list[list[float]] = Field(description="forward coordinates, m")
-    y: list[list[float]] = Field(description="vertical coordinates, m")
+    x: list[list[float]]
+    """forward coordinates, m"""
+    y: list[list[float]]
+    """vertical coordinates, m"""
     points: list[str]
 
 
@@ -90,15 +103,20 @@ class FootGeometry(_Frozen):
 class Balance(_Frozen):
     """Whether the floor only pushed and the centre of pressure stayed under the foot, and by how much."""
 
-    cop_constrained: bool = Field(description="the scenario constrained the centre of pressure to the foot")
-    cop_within_foot: bool = Field(description="the centre of pressure stayed within the foot (to 1 mm)")
-    cop_beyond_heel_max_m: float = Field(description="largest distance behind the heel, m (0: never)")
-    cop_beyond_toe_max_m: float = Field(description="largest distance ahead of the toe, m (0: never)")
-    min_vertical_grf_N: float = Field(description="smallest vertical ground reaction force, N")
-    min_vertical_grf_bw: float = Field(description="the same in body weights")
-    floor_friction_margin_min_N: float = Field(
-        description="smallest margin of the floor's friction, N: mu F_y - |F_x| (negative: it would slip)"
-    )
+    cop_constrained: bool
+    """the scenario constrained the centre of pressure to the foot"""
+    cop_within_foot: bool
+    """the centre of pressure stayed within the foot (to 1 mm)"""
+    cop_beyond_heel_max_m: float
+    """largest distance behind the heel, m (0: never)"""
+    cop_beyond_toe_max_m: float
+    """largest distance ahead of the toe, m (0: never)"""
+    min_vertical_grf_N: float
+    """smallest vertical ground reaction force, N"""
+    min_vertical_grf_bw: float
+    """the same in body weights"""
+    floor_friction_margin_min_N: float
+    """smallest margin of the floor's friction, N: mu F_y - |F_x| (negative: it would slip)"""
     seat_friction_coefficient: float
     floor_friction_coefficient: float
 
@@ -107,17 +125,23 @@ class Unassisted(_Frozen):
     """The same scenario without the device: the person's peak torques and effort."""
 
     scenario_id: str
-    person_peak_torque_Nm: JointValues = Field(description="per joint peak |torque|, N m")
-    person_effort_N2m2s: float = Field(description="integral of the summed squared torques, N^2 m^2 s")
-    person_effort_by_joint_N2m2s: JointValues = Field(description="per joint, N^2 m^2 s")
+    person_peak_torque_Nm: JointValues
+    """per joint peak |torque|, N m"""
+    person_effort_N2m2s: float
+    """integral of the summed squared torques, N^2 m^2 s"""
+    person_effort_by_joint_N2m2s: JointValues
+    """per joint, N^2 m^2 s"""
 
 
 class Reduction(_Frozen):
     """How much the device takes off the person, % of the unassisted value."""
 
-    person_peak_torque: JointValues = Field(description="per joint peak |torque| reduction, %")
-    person_effort: float = Field(description="effort reduction, %")
-    person_effort_by_joint: JointValues = Field(description="per joint effort reduction, %")
+    person_peak_torque: JointValues
+    """per joint peak |torque| reduction, %"""
+    person_effort: float
+    """effort reduction, %"""
+    person_effort_by_joint: JointValues
+    """per joint effort reduction, %"""
 
 
 ABSENT_UNLESS_SET = ("limit_Nm", "saturated_pct", "unassisted", "reduction_pct")
@@ -127,36 +151,37 @@ class Assistance(_Frozen):
     """What an assistive device takes over (assisted scenarios only). `limit_Nm` and `saturated_pct` are there
     for a profile device only, `unassisted` and `reduction_pct` when the unassisted scenario was solved too."""
 
-    kind: Literal["share", "profile", "mixed"] = Field(
-        description="share (a constant share of the joint torque), profile (a torque profile), or mixed"
-    )
-    kinds: dict[str, Literal["share", "profile"]] = Field(description="the kind per assisted joint")
-    share_pct: JointValues = Field(description="the share of the joint torque the device supplies, %")
-    device_torque_Nm: JointSeries = Field(
-        description="per assisted joint the device's torque as applied, N m"
-    )
-    person_torque_Nm: JointSeries = Field(
-        description="per joint the person's torque, N m (extensor positive)"
-    )
-    person_peak_torque_Nm: JointValues = Field(description="per joint the person's peak |torque|, N m")
-    device_peak_torque_Nm: JointValues = Field(
-        description="per assisted joint the device's peak |torque|, N m"
-    )
-    person_effort_N2m2s: float = Field(
-        description="integral of the person's summed squared torques, N^2 m^2 s"
-    )
-    person_effort_by_joint_N2m2s: JointValues = Field(description="per joint, N^2 m^2 s")
-    limit_Nm: JointValues | None = Field(None, description="a profile device's torque limit per joint, N m")
-    saturated_pct: JointValues | None = Field(
-        None, description="share of the nodes at which the limit clipped the profile, %"
-    )
+    kind: Literal["share", "profile", "mixed"]
+    """share (a constant share of the joint torque), profile (a torque profile), or mixed"""
+    kinds: dict[str, Literal["share", "profile"]]
+    """the kind per assisted joint"""
+    share_pct: JointValues
+    """the share of the joint torque the device supplies, %"""
+    device_torque_Nm: JointSeries
+    """per assisted joint the device's torque as applied, N m"""
+    person_torque_Nm: JointSeries
+    """per joint the person's torque, N m (extensor positive)"""
+    person_peak_torque_Nm: JointValues
+    """per joint the person's peak |torque|, N m"""
+    device_peak_torque_Nm: JointValues
+    """per assisted joint the device's peak |torque|, N m"""
+    person_effort_N2m2s: float
+    """integral of the person's summed squared torques, N^2 m^2 s"""
+    person_effort_by_joint_N2m2s: JointValues
+    """per joint, N^2 m^2 s"""
+    limit_Nm: JointValues | None = None
+    """a profile device's torque limit per joint, N m"""
+    saturated_pct: JointValues | None = None
+    """share of the nodes at which the limit clipped the profile, %"""
     unassisted: Unassisted | None = None
     reduction_pct: Reduction | None = None
 
 
 class PhaseEvent(_Frozen):
-    t_s: float | None = Field(description="time of the event, s (null: not reached)")
-    pct: float | None = Field(description="the same in % of the movement")
+    t_s: float | None
+    """time of the event, s (null: not reached)"""
+    pct: float | None
+    """the same in % of the movement"""
 
 
 class Phases(_Frozen):
@@ -168,35 +193,51 @@ class Phases(_Frozen):
 
 
 class JointPeaks(_Frozen):
-    max_extensor_torque_Nm: float = Field(description="largest torque, N m (extensor positive)")
-    max_flexor_torque_Nm: float = Field(description="largest flexor torque, N m, as a positive number")
-    peak_abs_torque_Nm: float = Field(description="peak |torque|, N m")
-    peak_abs_torque_Nm_per_kg: float = Field(description="peak |torque| per kg of body mass, N m/kg")
-    peak_abs_velocity_deg_s: float = Field(description="peak |angular velocity|, deg/s")
-    range_of_motion_deg: float = Field(description="largest less smallest joint angle, deg")
+    max_extensor_torque_Nm: float
+    """largest torque, N m (extensor positive)"""
+    max_flexor_torque_Nm: float
+    """largest flexor torque, N m, as a positive number"""
+    peak_abs_torque_Nm: float
+    """peak |torque|, N m"""
+    peak_abs_torque_Nm_per_kg: float
+    """peak |torque| per kg of body mass, N m/kg"""
+    peak_abs_velocity_deg_s: float
+    """peak |angular velocity|, deg/s"""
+    range_of_motion_deg: float
+    """largest less smallest joint angle, deg"""
 
 
 class Peaks(_Frozen):
-    joints: dict[str, JointPeaks] = Field(description="per joint")
-    grf_vertical_max_N: float = Field(description="peak vertical ground reaction force, N")
-    grf_vertical_max_bw: float = Field(description="the same in body weights")
-    seat_force_max_N: float = Field(description="peak vertical seat force, N")
-    trunk_flexion_max_deg: float = Field(description="peak absolute trunk flexion, deg")
+    joints: dict[str, JointPeaks]
+    """per joint"""
+    grf_vertical_max_N: float
+    """peak vertical ground reaction force, N"""
+    grf_vertical_max_bw: float
+    """the same in body weights"""
+    seat_force_max_N: float
+    """peak vertical seat force, N"""
+    trunk_flexion_max_deg: float
+    """peak absolute trunk flexion, deg"""
 
 
 class TorqueLimit(_Frozen):
     """The person's torque bounds at a joint, extensor positive."""
 
-    max_Nm: float = Field(description="the largest extensor torque, N m")
-    min_Nm: float = Field(description="the largest flexor torque, N m (negative)")
+    max_Nm: float
+    """the largest extensor torque, N m"""
+    min_Nm: float
+    """the largest flexor torque, N m (negative)"""
 
 
 class ChosenStart(_Frozen):
     """The start the answer descends from, structured (not 'name@level')."""
 
-    start: str = Field(description="the start on the coarse grid (or 'neighbour' for a study's warm start)")
-    num_nodes: int = Field(description="the grid it was last solved on")
-    iterations: int = Field(description="IPOPT iterations of its lineage")
+    start: str
+    """the start on the coarse grid (or 'neighbour' for a study's warm start)"""
+    num_nodes: int
+    """the grid it was last solved on"""
+    iterations: int
+    """IPOPT iterations of its lineage"""
 
 
 class Basin(_Frozen):
@@ -207,138 +248,160 @@ class Basin(_Frozen):
     objective: float
     converged: bool
     iterations: int
-    seat_off_pct: float | None = Field(description="seat-off of this optimum, % of the movement")
+    seat_off_pct: float | None
+    """seat-off of this optimum, % of the movement"""
     chosen: bool
 
 
 class AtlasNeighbour(_Frozen):
-    index: int = Field(description="the atlas point's index")
-    distance: float = Field(description="its distance in unit coordinates")
+    index: int
+    """the atlas point's index"""
+    distance: float
+    """its distance in unit coordinates"""
 
 
 class Strategy(_Frozen):
     """How the answer was found: the starts, the chosen one, and every optimum reached."""
 
-    starts: list[str] = Field(description="every run, 'name' on the coarse grid, 'name@N' refined on N nodes")
+    starts: list[str]
+    """every run, 'name' on the coarse grid, 'name@N' refined on N nodes"""
     chosen_start: str
     chosen: ChosenStart
-    contact_widths_m: list[float] = Field(description="the contact smoothing widths of the chosen run, m")
-    objectives: dict[str, float] = Field(description="objective per run")
-    converged: dict[str, bool] = Field(description="convergence per run")
-    objective_spread: float = Field(description="relative spread of the coarse grid's converged objectives")
+    contact_widths_m: list[float]
+    """the contact smoothing widths of the chosen run, m"""
+    objectives: dict[str, float]
+    """objective per run"""
+    converged: dict[str, bool]
+    """convergence per run"""
+    objective_spread: float
+    """relative spread of the coarse grid's converged objectives"""
     basins: list[Basin]
-    path: str = Field(
-        description="how the coarse grid was started (solver/solve.py): atlas, cold, cold_after_atlas, neighbour, "
-        "cold_after_neighbour or dense"
-    )
-    atlas_neighbours: list[AtlasNeighbour] = Field(description="the atlas points tried")
+    path: str
+    """how the coarse grid was started: atlas, cold, cold_after_atlas, neighbour, cold_after_neighbour or dense"""
+    atlas_neighbours: list[AtlasNeighbour]
+    """the atlas points tried"""
 
 
 class Stage(_Frozen):
     """One IPOPT run of one start at one contact width."""
 
     start: str
+    """the run it belongs to ('name' on the coarse grid, 'name@N' refined on N nodes)"""
     contact_width_m: float
-    status: str = Field(description="IPOPT's return status")
+    """the contact smoothing width, m"""
+    status: str
+    """IPOPT's return status"""
     success: bool
     iterations: int
+    """IPOPT iterations"""
     objective: float
-    wall_s: float = Field(description="wall time, s")
+    wall_s: float
+    """wall time, s"""
 
 
 class SolverFacts(_Frozen):
-    status: str = Field(description="IPOPT's return status of the chosen answer's last stage")
+    status: str
+    """IPOPT's return status of the chosen answer's last stage"""
     success: bool
-    iterations: int = Field(description="IPOPT iterations of the whole solve: every stage of every start")
-    iterations_chosen: int = Field(description="IPOPT iterations of the chosen answer's lineage")
-    iterations_all_starts: int = Field(description="the same as iterations")
-    objective: float = Field(description="the chosen answer's objective")
-    max_dynamics_residual_Nm: float = Field(description="largest discrete dynamics residual, N m")
-    wall_time_s: float = Field(description="wall time of the solve, s")
-    compiled: bool = Field(description="whether this solve compiled the problem's C code first")
+    iterations: int
+    """IPOPT iterations of the whole solve: every stage of every start"""
+    iterations_chosen: int
+    """IPOPT iterations of the chosen answer's lineage"""
+    iterations_all_starts: int
+    """the same as iterations"""
+    objective: float
+    """the chosen answer's objective"""
+    max_dynamics_residual_Nm: float
+    """largest discrete dynamics residual, N m"""
+    wall_time_s: float
+    """wall time of the solve, s"""
+    compiled: bool
+    """whether this solve compiled the problem's C code first"""
     strategy: Strategy
     stages: list[Stage]
     package_version: str
     casadi_version: str
     ipopt_version: str
     model_version: str
-    settings: dict[str, Any] = Field(
-        description="the solver settings hashed into every id (solver/version.py)"
-    )
-    ipopt_options: dict[str, dict[str, Any]] = Field(description="the IPOPT options per instance kind")
-    iterations_total: int | None = Field(
-        None, description="every IPOPT iteration the worker saw reported (an abandoned warm start too)"
-    )
+    settings: dict[str, Any]
+    """the solver settings hashed into every id (solver/version.py)"""
+    ipopt_options: dict[str, dict[str, Any]]
+    """the IPOPT options per instance kind"""
+    iterations_total: int | None = None
+    """every IPOPT iteration the worker saw reported (an abandoned warm start too)"""
 
 
 class WarmStart(_Frozen):
     """A study point's warm start from a neighbour's optimum."""
 
-    seed_id: str = Field(description="the neighbour's solve id")
-    used: bool = Field(description="whether the answer descends from the warm start")
-    reason: str | None = Field(description="why it was not used (null when it was, or not yet decided)")
+    seed_id: str
+    """the neighbour's solve id"""
+    used: bool
+    """whether the answer descends from the warm start"""
+    reason: str | None
+    """why it was not used (null when it was, or not yet decided)"""
 
 
 class Result(_Frozen):
     """A finished solve."""
 
-    scenario: dict[str, Any] = Field(
-        description="the canonical scenario: defaults filled in, floats in one format"
-    )
-    scenario_id: str = Field(
-        description="sha256 of the canonical scenario, model version and solver settings"
-    )
+    scenario: dict[str, Any]
+    """the canonical scenario: defaults filled in, floats in one format"""
+    scenario_id: str
+    """sha256 of the canonical scenario, model version and solver settings"""
     conventions: Conventions = Conventions()
     body: BodyParameters
-    time_s: list[float] = Field(description="time of each node, s")
-    time_pct: list[float] = Field(description="time of each node, % of the movement")
-    joints: list[str] = Field(description="the joints, in order: the keys of every per-joint map")
-    angle_deg: JointSeries = Field(
-        description="joint angles, deg: anatomical, flexion positive (ankle: dorsiflexion positive)"
-    )
-    angle_names: dict[str, str] = Field(description="each joint's angle by name, e.g. ankle_dorsiflexion")
-    angular_velocity_deg_s: JointSeries = Field(
-        description="joint angular velocities, deg/s, flexion positive"
-    )
-    torque_Nm: JointSeries = Field(
-        description="joint torques, N m: extensor positive (ankle: plantarflexor positive)"
-    )
-    torque_Nm_per_kg: JointSeries = Field(description="joint torques per kg of body mass, N m/kg")
-    link_angle_deg: JointSeries = Field(
-        description="per link, absolute angle from the vertical, deg, top tilted forward positive"
-    )
-    trunk_flexion_deg: list[float] = Field(
-        description="hip-to-neck line from the vertical, deg, forward positive"
-    )
+    time_s: list[float]
+    """time of each node, s"""
+    time_pct: list[float]
+    """time of each node, % of the movement"""
+    joints: list[str]
+    """the joints, in order: the keys of every per-joint map"""
+    angle_deg: JointSeries
+    """joint angles, deg: anatomical, flexion positive (ankle: dorsiflexion positive)"""
+    angle_names: dict[str, str]
+    """each joint's angle by name, e.g. ankle_dorsiflexion"""
+    angular_velocity_deg_s: JointSeries
+    """joint angular velocities, deg/s, flexion positive"""
+    torque_Nm: JointSeries
+    """joint torques, N m: extensor positive (ankle: plantarflexor positive)"""
+    torque_Nm_per_kg: JointSeries
+    """joint torques per kg of body mass, N m/kg"""
+    link_angle_deg: JointSeries
+    """per link, absolute angle from the vertical, deg, top tilted forward positive"""
+    trunk_flexion_deg: list[float]
+    """hip-to-neck line from the vertical, deg, forward positive"""
     joint_positions_m: JointPositions
-    com_m: XY = Field(description="centre of mass, m")
-    seat_force_N: XY = Field(description="seat force on the body at the nodes, N")
-    seat_force_bw: XY = Field(description="the same in body weights")
-    grf_N: XY = Field(description="ground reaction force at the nodes, N")
-    grf_bw: XY = Field(description="the same in body weights")
+    com_m: XY
+    """centre of mass, m"""
+    seat_force_N: XY
+    """seat force on the body at the nodes, N"""
+    seat_force_bw: XY
+    """the same in body weights"""
+    grf_N: XY
+    """ground reaction force at the nodes, N"""
+    grf_bw: XY
+    """the same in body weights"""
     seat_force_interval_N: IntervalForce
-    cop_x_m: list[float | None] = Field(
-        description="centre of pressure forward of the ankle, m; null where the feet carry no load"
-    )
+    cop_x_m: list[float | None]
+    """centre of pressure forward of the ankle, m; null where the feet carry no load"""
     foot: FootGeometry
     balance: Balance
-    body_weight_N: float = Field(description="total mass times g, N")
-    assistance: Assistance | None = Field(
-        None, description="what the device takes over; null when unassisted"
-    )
+    body_weight_N: float
+    """total mass times g, N"""
+    assistance: Assistance | None = None
+    """what the device takes over; null when unassisted"""
     phases: Phases
     peaks: Peaks
-    torque_limits_Nm: dict[str, TorqueLimit] = Field(description="the person's torque limits per joint")
+    torque_limits_Nm: dict[str, TorqueLimit]
+    """the person's torque limits per joint"""
     solver: SolverFacts
-    solve_id: str | None = Field(
-        None,
-        description="the id it is stored under: the scenario id, or (a study point warm-started from a "
-        "neighbour) a seeded solve id",
-    )
-    warm_start: WarmStart | None = Field(None, description="a study point's warm start; null otherwise")
-    label: str | None = Field(
-        None, description="the requesting client's label (never stored with the result)"
-    )
+    solve_id: str | None = None
+    """the id it is stored under: the scenario id, or (a study point warm-started from a neighbour) a seeded solve id"""
+    warm_start: WarmStart | None = None
+    """a study point's warm start; null otherwise"""
+    label: str | None = None
+    """the requesting client's label (never stored with the result)"""
 
     def attach(
         self, *, solve_id: str, warm_start: WarmStart | None = None, iterations_total: int | None = None
