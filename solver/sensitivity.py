@@ -28,8 +28,9 @@ import numpy as np
 from solver.body import JOINTS, LINKS, Body
 from solver.conditions import Conditions, conditions_for
 from solver.ipopt import prepare_grid
+from solver.result import Stage
 from solver.solution import SEAT_OFF_SHARE_OF_BW, Solution
-from solver.strategy import CONTACT_WIDTHS_M, RawSolution, StageRun, StartRun
+from solver.strategy import CONTACT_WIDTHS_M, RawSolution, StartRun
 
 DELTA = 0.005  # relative step of the central differences
 NLP_STEP = 1e-4  # relative step for differentiating the conditions and the outputs along the NLP direction
@@ -114,7 +115,16 @@ def outputs(sol: Solution) -> dict[str, float]:
 
 def _solution_at(base: Solution, cond: Conditions, w: np.ndarray) -> Solution:
     eps = CONTACT_WIDTHS_M[-1]
-    run = StartRun("sensitivity", [StageRun("sensitivity", eps, "", True, 0, 0.0, 0.0)], w, 0.0, True)
+    stage = Stage(
+        start="sensitivity",
+        contact_width_m=eps,
+        status="",
+        success=True,
+        iterations=0,
+        objective=0.0,
+        wall_s=0.0,
+    )
+    run = StartRun("sensitivity", [stage], w, 0.0, True)
     raw = RawSolution(cond, base.raw.problem, w, run, [run])
     return Solution(base.scenario, raw)
 

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import json
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from functools import cache
 from typing import Any
 
@@ -59,7 +59,6 @@ from solver.result import (
     Reduction,
     Result,
     SolverFacts,
-    Stage,
     Strategy,
     TorqueLimit,
     Unassisted,
@@ -506,7 +505,7 @@ class Solution:
                 path=self.raw.path,
                 atlas_neighbours=[AtlasNeighbour(**a) for a in self.raw.atlas_neighbours],
             ),
-            stages=[Stage(**asdict(st)) for st in all_stages],
+            stages=list(all_stages),
             package_version=package_version(),
             casadi_version=ca.CasadiMeta.version(),
             ipopt_version=ipopt_version(),

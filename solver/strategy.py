@@ -25,6 +25,7 @@ from solver.exceptions import SolveFailed
 from solver.guess import STARTS, Start, guess
 from solver.ipopt import Prepared, ProgressFn, prepare_grid
 from solver.problem import BuiltProblem
+from solver.result import Stage
 from solver.scenario import Scenario
 from solver.version import SOLVER_SETTINGS
 
@@ -53,20 +54,9 @@ DROPPED_STATUS = "Dropped_Clearly_Worse"
 
 
 @dataclass
-class StageRun:
-    start: str
-    contact_width_m: float
-    status: str
-    success: bool
-    iterations: int
-    objective: float
-    wall_s: float
-
-
-@dataclass
 class StartRun:
     name: str  # "hold35" on the coarse grid, "hold35@100" refined on 100 nodes
-    stages: list[StageRun]
+    stages: list[Stage]
     w: np.ndarray
     objective: float
     success: bool
@@ -218,9 +208,9 @@ class Search:
         rungs: list[tuple[Any, int | None]],
         eps: float,
         first_cold: bool,
-    ) -> tuple[dict[str, Any], dict[str, Any], list[StageRun]]:
+    ) -> tuple[dict[str, Any], dict[str, Any], list[Stage]]:
         """One contact width: each rung in turn until one converges (or time runs out, or the start drops)."""
-        stages: list[StageRun] = []
+        stages: list[Stage] = []
         listener = self.prepared.listener
         for solver, cap in rungs:
             t0 = time.perf_counter()
@@ -233,14 +223,14 @@ class Search:
             status = DROPPED_STATUS if self.dropped else stats["return_status"]
             objective = float(out["f"]) * COST_SCALE
             stages.append(
-                StageRun(
-                    name,
-                    eps,
-                    status,
-                    bool(stats["success"]),
-                    int(stats["iter_count"]),
-                    objective,
-                    time.perf_counter() - t0,
+                Stage(
+                    start=name,
+                    contact_width_m=eps,
+                    status=status,
+                    success=bool(stats["success"]),
+                    iterations=int(stats["iter_count"]),
+                    objective=objective,
+                    wall_s=time.perf_counter() - t0,
                 )
             )
             if stats["success"] or time.perf_counter() > self.deadline or self.dropped:
@@ -248,7 +238,7 @@ class Search:
         return out, stats, stages
 
     def run_start(self, name: str, ladder: tuple[tuple[str, int | None], ...]) -> StartRun:
-        stages: list[StageRun] = []
+        stages: list[Stage] = []
         if self.seeds is not None:
             w = self.seeds.w[name]
             lam_x, lam_g = self.seeds.duals[name]
