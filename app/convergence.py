@@ -47,9 +47,11 @@ def convergence_report(coarse: Result, fine_id: str, fine: Result | None, status
     return out
 
 
-def fine_scenario(coarse: Result) -> ScenarioCreate:
-    """The coarse solve's scenario at 2N nodes, labelled after it; 422 beyond CONVERGENCE_MAX_NODES."""
-    n = int(coarse.scenario["num_nodes"])
+def fine_scenario(scenario: dict[str, Any], label: str | None) -> ScenarioCreate:
+    """The coarse solve's scenario (and label) at 2N nodes, labelled after it; 422 beyond CONVERGENCE_MAX_NODES.
+    Takes the stored scenario, not the whole result: the request is admitted (or refused) before the result is
+    read as a whole."""
+    n = int(scenario["num_nodes"])
     if n > CONVERGENCE_MAX_NODES:
         raise Problem(
             422,
@@ -65,5 +67,5 @@ def fine_scenario(coarse: Result) -> ScenarioCreate:
                 }
             ],
         )
-    fine_label = f"{coarse.label} (2N)"[:80] if coarse.label else None
-    return ScenarioCreate.model_validate({**coarse.scenario, "num_nodes": 2 * n, "label": fine_label})
+    fine_label = f"{label} (2N)"[:80] if label else None
+    return ScenarioCreate.model_validate({**scenario, "num_nodes": 2 * n, "label": fine_label})

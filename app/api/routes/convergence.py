@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 from fastapi import APIRouter
@@ -66,11 +67,12 @@ def _response(coarse: Result, st: solves.SolveState, settings: Settings) -> Resp
 def create_convergence(
     solve_id: SolveIdPath, client: ClientDep, conn: RedisDep, settings: SettingsDep
 ) -> Response:
-    coarse = solves.typed_result_for(conn, solve_id, client)
-    fine_sc = fine_scenario(coarse)
+    raw = solves.result_raw_for(conn, solve_id, client)
+    stored = json.loads(raw)
+    fine_sc = fine_scenario(stored["scenario"], stored.get("label"))
     _, st = solves.submit(conn, fine_sc, settings, on_miss=lambda ids: admit(conn, client, settings, ids))
     labels.remember(conn, client, labels.SOLVE, {st.id: fine_sc.label}, settings.result_ttl_s)
-    return _response(coarse, st, settings)
+    return _response(Result.from_json(raw), st, settings)
 
 
 @router.get(
@@ -84,7 +86,7 @@ def create_convergence(
 )
 def read_convergence(solve_id: SolveIdPath, conn: RedisDep, settings: SettingsDep) -> Response:
     coarse = solves.typed_result_for(conn, solve_id)
-    st = solves.state(conn, fine_scenario(coarse).scenario_id())
+    st = solves.state(conn, fine_scenario(coarse.scenario, coarse.label).scenario_id())
     if st is None:
         raise Problem(
             404,

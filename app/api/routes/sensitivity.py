@@ -33,8 +33,9 @@ OUTPUTS: tuple[str, ...] = get_args(Output)
 def _finished_scenario(conn: Any, sid: str) -> tuple[dict[str, Any], str]:
     """The solve's scenario and the id its sensitivities are kept under: the plain scenario id (the task solves
     the scenario afresh), also for a study point warm-started under an id of its own."""
-    result = solves.typed_result_for(conn, sid)
-    return result.scenario, result.scenario_id
+    # two facts of the stored result, read as JSON: this route needs no whole-result validation to queue a task
+    result = json.loads(solves.result_raw_for(conn, sid))
+    return result["scenario"], result["scenario_id"]
 
 
 def _rows(table: dict[str, Any], output: str, most: int = 15) -> list[dict[str, Any]]:
