@@ -20,7 +20,7 @@ FIELDS = {
     "trunk_flexion_deg": "Initial trunk flexion",
     "body_mass_kg": "Body mass",
     "body_height_m": "Body height",
-    "num_nodes": "Time nodes (accuracy)",
+    "num_nodes": "Time steps (accuracy)",
     "shank_angle_deg": "Shank inclination (feet set back)",
     "model_variant": "Model",
     "assist_knee_pct": "Knee device: share of the knee torque",

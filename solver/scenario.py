@@ -439,7 +439,11 @@ class Scenario(BaseModel):
     num_nodes: Annotated[
         int,
         _number("num_nodes", integer=True),
-        Field(100, description="Time nodes of the discretization."),
+        Field(
+            100,
+            description="Time steps of the discretization, N: the movement is cut into N intervals of duration_s / N, "
+            "so the result has N + 1 time points (nodes 0 to N). The service spec names the field num_nodes.",
+        ),
     ]
     shank_angle_deg: Annotated[
         float | None,

@@ -28,7 +28,7 @@ function provenance(results) {
     ["Package version", (r) => r.solver.package_version], ["CasADi", (r) => r.solver.casadi_version],
     ["IPOPT", (r) => r.solver.ipopt_version], ["Solver status", (r) => r.solver.status],
     ["IPOPT iterations (all)", (r) => r.solver.iterations_total ?? r.solver.iterations_all_starts],
-    ["Wall time (s)", (r) => Number(r.solver.wall_time_s).toFixed(2)], ["Time nodes", (r) => r.scenario.num_nodes]];
+    ["Wall time (s)", (r) => Number(r.solver.wall_time_s).toFixed(2)], ["Time steps", (r) => r.scenario.num_nodes]];
   return el("table", { class: "summary provenance" },
     el("thead", {}, el("tr", {}, el("th", { scope: "col" }, ""), ...results.map((r) => el("th", { scope: "col" },
       el("span", { class: "solve-label", text: displayLabel(r.label, r.scenario_id) }))))),
