@@ -244,6 +244,10 @@ class Basin(_Frozen):
     """An optimum the strategy reached on one grid."""
 
     start: str
+    """the start of the scan (or atlas point, or seed) it descends from"""
+    run: str
+    """this run: the start on the coarse grid, `<start>@N` refined on N nodes, `<start>@N/so<k>` a probe of the
+    seat-off line search that put seat-off on node k"""
     num_nodes: int
     objective: float
     converged: bool

@@ -395,6 +395,7 @@ class Solution:
             out.append(
                 Basin(
                     start=run.start,
+                    run=run.name,
                     num_nodes=n,
                     objective=run.objective,
                     converged=run.success,

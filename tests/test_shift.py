@@ -13,6 +13,7 @@ import pytest
 from solver.guess import start_named
 from solver.scenario import Scenario
 from solver.shift import warp
+from solver.solution import Solution
 from solver.solve import solve_raw
 from solver.strategy import search
 
@@ -51,3 +52,7 @@ def test_the_answer_is_as_low_as_a_direct_fine_grid_solve_of_each_nearby_hold() 
     probes = [r for r in raw.starts if "/so" in r.name]
     assert probes and all(r.num_nodes == sc.num_nodes for r in probes)
     assert "/so" in raw.chosen.name  # the answer is a probe of the search, not the refined coarse basin
+    basins = Solution(sc, raw).to_dict()["solver"]["strategy"]["basins"]
+    chosen = [b for b in basins if b["chosen"]]
+    assert len(chosen) == 1 and chosen[0]["run"] == raw.chosen.name and chosen[0]["start"] == "hold15"
+    assert chosen[0]["seat_off_pct"] == float(chosen[0]["run"].split("/so")[1])  # it landed on the node it was sent to
