@@ -1,6 +1,7 @@
 """Import directions: app/ never imports casadi or solver modules other than solver.scenario/solver.version (it
 enqueues the task by name), nor worker modules other than the Redis layout (worker.store, worker.settings);
-worker/ never imports app/; worker.store/settings stay light. Only JSON crosses Redis (no pickle)."""
+worker/ never imports app/; solver/ imports neither, nor the web stack; worker.store/settings stay light. Only
+JSON crosses Redis (no pickle)."""
 
 from __future__ import annotations
 
@@ -49,6 +50,21 @@ def test_worker_never_imports_app():
     for path in _modules("worker"):
         for name in _imports(path):
             assert name.split(".")[0] != "app", f"{path} imports {name}"
+
+
+# solver/ is pure numerics (numpy, casadi, pydantic for the scenario and the result): nothing of HTTP, Redis,
+# the queue, the figures or the other two packages.
+SOLVER_MUST_NOT_IMPORT = ("app", "worker", "fastapi", "starlette", "uvicorn", "redis", "rq", "plotly", "httpx")
+
+
+def test_solver_imports_neither_worker_nor_app_nor_the_web_stack():
+    bad = {
+        f"{path.relative_to(REPO)}: {name}"
+        for path in _modules("solver")
+        for name in _imports(path)
+        if name.split(".")[0] in SOLVER_MUST_NOT_IMPORT
+    }
+    assert not bad, sorted(bad)
 
 
 def test_the_result_type_is_light():
