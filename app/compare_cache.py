@@ -19,6 +19,7 @@ from typing import Any
 from redis import Redis
 
 from app import labels, solves
+from solver.result import Result
 from worker import store
 
 MAX_ENTRIES = 64
@@ -85,7 +86,7 @@ def html_safe_json(obj: Any) -> bytes:
 
 
 def compare_body(
-    conn: Redis, ids: list[str], client: str, build: Callable[[list[dict[str, Any]]], dict[str, Any]]
+    conn: Redis, ids: list[str], client: str, build: Callable[[list[Result]], dict[str, Any]]
 ) -> bytes:
     """The JSON body of the comparison of `ids` (in this order) with `client`'s labels: cached when every result
     is still stored."""
@@ -97,7 +98,9 @@ def compare_body(
         return cached
 
     def fresh() -> bytes:
-        results = solves.finished_results(conn, ids, client)  # each with this client's label (app.labels)
+        results = solves.finished_results(
+            conn, ids, client
+        )  # typed, each with this client's label (app.labels)
         return html_safe_json(build(results))
 
     if not present:

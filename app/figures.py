@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import html
 import json
+from collections.abc import Callable
 from functools import lru_cache
 from typing import Any
 
@@ -19,6 +20,7 @@ from plotly.colors import qualitative
 from plotly.subplots import make_subplots
 
 from app.literature import LEGS, PEAK_EXTENSOR_PER_LEG, SEAT_OFF_PCT, Band
+from solver.result import XY, PhaseEvent, Phases, Result
 
 PHASES = {
     "seat_off": ("seat-off", "dot"),
@@ -42,9 +44,13 @@ FAST_AXIS = {"automargin": False, "ticklabeloverflow": "allow"}
 GRID_MARGIN = {"t": 100, "b": 118, "l": 76, "r": 24}  # b: the one-row legend under the panels
 
 
-def legend_label(result: dict[str, Any]) -> str:
+# A grid's series per solve: panel name -> the curve (a per-joint map, or the x and y of a vector series)
+Series = Callable[[Result], dict[str, list[float]]]
+
+
+def legend_label(result: Result) -> str:
     """The label HTML-escaped; quotes as numeric references, the only form Plotly decodes back to the character."""
-    label = result.get("label") or f"{result['scenario_id'][:8]}"
+    label = result.label or f"{result.scenario_id[:8]}"
     return html.escape(str(label), quote=False).replace('"', "&#34;").replace("'", "&#39;")
 
 
@@ -80,11 +86,25 @@ def _axis(p: int) -> str:
     return "" if p == 0 else str(p + 1)
 
 
-def _phase_shapes(result: dict[str, Any], color: str, n_panels: int) -> list[dict[str, Any]]:
+def _events(phases: Phases) -> list[tuple[str, PhaseEvent]]:
+    """The phase events in PHASES' order, by name."""
+    return [
+        ("seat_off", phases.seat_off),
+        ("max_dorsiflexion", phases.max_dorsiflexion),
+        ("end_of_extension", phases.end_of_extension),
+    ]
+
+
+def _xy(series: XY) -> dict[str, list[float]]:
+    return {"x": series.x, "y": series.y}
+
+
+def _phase_shapes(result: Result, color: str, n_panels: int) -> list[dict[str, Any]]:
     """Seat-off as a dotted line across each panel; the other events as short ticks at its top."""
     shapes = []
-    for key, (_, dash) in PHASES.items():
-        pct = result["phases"][key]["pct"]
+    for key, event in _events(result.phases):
+        dash = PHASES[key][1]
+        pct = event.pct
         if pct is None:
             continue
         y0 = 0.0 if key == "seat_off" else 1.0 - TICK
@@ -161,14 +181,16 @@ def _bands(key: str, panels: list[str], data: list[dict[str, Any]]) -> list[dict
 
 
 def _grid(
-    results: list[dict[str, Any]],
+    results: list[Result],
     labels: list[str],
     title: str,
     key: str,
     unit: str,
     panels: list[tuple[str, str]],
+    series: Series,
 ) -> dict[str, Any]:
-    """One panel per (sub-key, panel title); a trace per solve in each; legend grouped per solve."""
+    """One panel per (series name, panel title); a trace per solve in each; legend grouped per solve. `key` names
+    the figure (and its literature bands), `series` reads its curves from a result."""
     cols = 3 if len(panels) > 2 else len(panels)
     rows = (len(panels) + cols - 1) // cols
     layout = json.loads(_grid_layout_json(tuple(t for _, t in panels), cols, rows))
@@ -176,13 +198,14 @@ def _grid(
     shapes: list[dict[str, Any]] = []
     hover = f"%{{x:.0f}} %%: %{{y:.3g}} {html.escape(unit)}<extra>%{{fullData.name}}</extra>"
     for i, (res, name, color) in enumerate(zip(results, labels, _colors(len(results)), strict=True)):
+        curves = series(res)
         for p, (sub, _) in enumerate(panels):
             a = _axis(p)
             data.append(
                 {
                     "type": "scatter",
-                    "x": res["time_pct"],
-                    "y": res[key][sub],
+                    "x": res.time_pct,
+                    "y": curves[sub],
                     "xaxis": f"x{a}",
                     "yaxis": f"y{a}",
                     "mode": "lines",
@@ -237,32 +260,33 @@ def _template() -> dict[str, Any]:
     return _fast_axes(copy.deepcopy(json.loads(_template_json())))
 
 
-def _com_path(results: list[dict[str, Any]], labels: list[str]) -> dict[str, Any]:
+def _com_path(results: list[Result], labels: list[str]) -> dict[str, Any]:
     data: list[dict[str, Any]] = []
     for res, name, color in zip(results, labels, _colors(len(results)), strict=True):
+        com = res.com_m
         data.append(
             {
                 "type": "scatter",
-                "x": res["com_m"]["x"],
-                "y": res["com_m"]["y"],
+                "x": com.x,
+                "y": com.y,
                 "mode": "lines",
                 "name": name,
                 "line": {"color": color},
-                "customdata": res["time_pct"],
+                "customdata": res.time_pct,
                 "hovertemplate": "x %{x:.3f} m, y %{y:.3f} m at %{customdata:.0f} %<extra></extra>",
             }
         )
-        pct = res["time_pct"]
-        for key, (text, _) in PHASES.items():
-            at = res["phases"][key]["pct"]
+        pct = res.time_pct
+        for key, event in _events(res.phases):
+            text, at = PHASES[key][0], event.pct
             if at is None:
                 continue
             k = _nearest(pct, float(at))
             data.append(
                 {
                     "type": "scatter",
-                    "x": [res["com_m"]["x"][k]],
-                    "y": [res["com_m"]["y"][k]],
+                    "x": [com.x[k]],
+                    "y": [com.y[k]],
                     "mode": "markers",
                     "marker": {"color": color, "size": 9, "symbol": "diamond"},
                     "name": f"{name}: {text}",
@@ -283,44 +307,38 @@ def _com_path(results: list[dict[str, Any]], labels: list[str]) -> dict[str, Any
     return {"data": data, "layout": layout}
 
 
-def _cop(results: list[dict[str, Any]], labels: list[str]) -> dict[str, Any]:
-    """The centre of pressure over the movement against the foot (heel to toe) when the model has one."""
-    data: list[dict[str, Any]] = []
-    foot = next((r["foot"] for r in results if r.get("foot")), None)
-    if foot is not None:
-        heel, toe = foot["heel_x_m"], foot["toe_x_m"]
-        data.append(
-            {
-                "type": "scatter",
-                "x": [0, 100, 100, 0, 0],
-                "y": [heel, heel, toe, toe, heel],
-                "fill": "toself",
-                "fillcolor": "rgba(46, 134, 193, 0.12)",
-                "line": {"width": 1, "color": "rgba(46, 134, 193, 0.6)"},
-                "mode": "lines",
-                "hoveron": "fills",
-                "hoverinfo": "text",
-                "text": f"the foot: heel {heel:.3f} m to toe {toe:.3f} m forward of the ankle",
-                "name": "the foot (heel to toe)",
-            }
-        )
+def _cop(results: list[Result], labels: list[str]) -> dict[str, Any]:
+    """The centre of pressure over the movement against the foot (heel to toe): the first result's foot (every
+    result has one: the typed result requires it)."""
+    heel, toe = results[0].foot.heel_x_m, results[0].foot.toe_x_m
+    data: list[dict[str, Any]] = [
+        {
+            "type": "scatter",
+            "x": [0, 100, 100, 0, 0],
+            "y": [heel, heel, toe, toe, heel],
+            "fill": "toself",
+            "fillcolor": "rgba(46, 134, 193, 0.12)",
+            "line": {"width": 1, "color": "rgba(46, 134, 193, 0.6)"},
+            "mode": "lines",
+            "hoveron": "fills",
+            "hoverinfo": "text",
+            "text": f"the foot: heel {heel:.3f} m to toe {toe:.3f} m forward of the ankle",
+            "name": "the foot (heel to toe)",
+        }
+    ]
     for res, name, color in zip(results, labels, _colors(len(results)), strict=True):
         data.append(
             {
                 "type": "scatter",
-                "x": res["time_pct"],
-                "y": res["cop_x_m"],
+                "x": res.time_pct,
+                "y": res.cop_x_m,
                 "mode": "lines",
                 "name": name,
                 "line": {"color": color},
                 "hovertemplate": "%{x:.0f} %: %{y:.3f} m<extra>%{fullData.name}</extra>",
             }
         )
-    note = (
-        "shaded: the foot from heel to toe"
-        if foot is not None
-        else "the model pins the ankle and has no foot: nothing keeps the centre of pressure under a foot"
-    ) + "; gaps: under 1 N on the feet, no centre of pressure"
+    note = "shaded: the foot from heel to toe; gaps: under 1 N on the feet, no centre of pressure"
     layout = {
         "title": {"text": f"Centre of pressure (forward of the ankle)<br><sup>{note}</sup>"},
         "xaxis": {"title": {"text": PCT_AXIS}, "range": [0, 100]},
@@ -334,10 +352,9 @@ def _cop(results: list[dict[str, Any]], labels: list[str]) -> dict[str, Any]:
     return {"data": data, "layout": layout}
 
 
-def compare_figures(results: list[dict[str, Any]]) -> dict[str, Any]:
+def compare_figures(results: list[Result]) -> dict[str, Any]:
     labels = [legend_label(r) for r in results]
-    joints = results[0]["joints"]
-    joint_panels = [(j, j) for j in joints]
+    joint_panels = [(j, j) for j in results[0].joints]
     xy = [("x", "horizontal (x, forward +)"), ("y", "vertical (y, up +)")]
     figs = {
         "torque_Nm": _grid(
@@ -347,6 +364,7 @@ def compare_figures(results: list[dict[str, Any]]) -> dict[str, Any]:
             "torque_Nm",
             "N·m",
             joint_panels,
+            lambda r: r.torque_Nm,
         ),
         "torque_Nm_per_kg": _grid(
             results,
@@ -355,6 +373,7 @@ def compare_figures(results: list[dict[str, Any]]) -> dict[str, Any]:
             "torque_Nm_per_kg",
             "N·m/kg",
             joint_panels,
+            lambda r: r.torque_Nm_per_kg,
         ),
         "angle_deg": _grid(
             results,
@@ -363,6 +382,7 @@ def compare_figures(results: list[dict[str, Any]]) -> dict[str, Any]:
             "angle_deg",
             "deg",
             joint_panels,
+            lambda r: r.angle_deg,
         ),
         "angular_velocity_deg_s": _grid(
             results,
@@ -371,11 +391,22 @@ def compare_figures(results: list[dict[str, Any]]) -> dict[str, Any]:
             "angular_velocity_deg_s",
             "deg/s",
             joint_panels,
+            lambda r: r.angular_velocity_deg_s,
         ),
-        "grf_N": _grid(results, labels, "Ground reaction force", "grf_N", "N", xy),
-        "grf_bw": _grid(results, labels, "Ground reaction force (body weights)", "grf_bw", "BW", xy),
-        "seat_force_N": _grid(results, labels, "Seat force", "seat_force_N", "N", xy),
+        "grf_N": _grid(results, labels, "Ground reaction force", "grf_N", "N", xy, lambda r: _xy(r.grf_N)),
+        "grf_bw": _grid(
+            results,
+            labels,
+            "Ground reaction force (body weights)",
+            "grf_bw",
+            "BW",
+            xy,
+            lambda r: _xy(r.grf_bw),
+        ),
+        "seat_force_N": _grid(
+            results, labels, "Seat force", "seat_force_N", "N", xy, lambda r: _xy(r.seat_force_N)
+        ),
         "com_m": _com_path(results, labels),
         "cop_x_m": _cop(results, labels),
     }
-    return {"ids": [r["scenario_id"] for r in results], "labels": labels, "figures": figs}
+    return {"ids": [r.scenario_id for r in results], "labels": labels, "figures": figs}

@@ -304,11 +304,11 @@ def typed_result_for(conn: Redis, sid: str, client: str | None = None) -> Result
     return Result.from_json(result_raw_for(conn, sid, client))
 
 
-def finished_results(conn: Redis, ids: list[str], client: str) -> list[dict[str, Any]]:
-    """The parsed results of finished solves, each with `client`'s label (404/409 as finished_result_raw)."""
+def finished_results(conn: Redis, ids: list[str], client: str) -> list[Result]:
+    """The typed results of finished solves, each with `client`'s label (404/409 as finished_result_raw)."""
     raws = [_finished_raw(conn, sid) for sid in ids]
     names = labels.recall(conn, client, labels.SOLVE, ids)
-    return [json.loads(labels.with_label(raw, name)) for raw, name in zip(raws, names, strict=True)]
+    return [Result.from_json(labels.with_label(raw, name)) for raw, name in zip(raws, names, strict=True)]
 
 
 def _finished_raw(conn: Redis, sid: str) -> bytes:

@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 from app.literature import PEAK_EXTENSOR_PER_LEG, SEAT_OFF_PCT
+from solver.result import Result
 from solver.strength import STRENGTH_FIELDS, peak_extensor_Nm
 
 WORDING = {
@@ -61,10 +62,6 @@ WORDING = {
         "The centre of pressure leaves the foot (heel {heel:.2f} m to toe {toe:.2f} m forward of the ankle): "
         "a real person would lose balance."
     ),
-    "no_foot": (
-        "The model pins the ankle and has no foot, so balance is not checked: the centre of pressure runs from "
-        "{lo:.2f} to {hi:.2f} m forward of the ankle."
-    ),
     "assist": "The device at the {joint} takes {value:.0f} % off the person's peak {joint} torque.",
     "strength": "Strength used: {knee}; {hip}.",
     "strength_measured": (
@@ -94,11 +91,11 @@ def _article(word: str) -> str:
     return ("an " if word[0] in "aeiou" else "a ") + word
 
 
-def _peak(result: dict[str, Any], joint: str) -> dict[str, float | str]:
+def _peak(result: Result, joint: str) -> dict[str, float | str]:
     """The largest |torque| of a joint: signed value, direction, when, per leg and per kg."""
-    curve = result["torque_Nm"][joint]
+    curve = result.torque_Nm[joint]
     k = max(range(len(curve)), key=lambda i: abs(curve[i]))
-    mass = float(result["body"]["total_mass_kg"])
+    mass = float(result.body.total_mass_kg)
     both = float(curve[k])
     return {
         "joint": joint,
@@ -107,15 +104,15 @@ def _peak(result: dict[str, Any], joint: str) -> dict[str, float | str]:
         "per_kg_leg": abs(both) / 2 / mass,
         "direction": _direction(joint, both),
         "a_direction": _article(_direction(joint, both)),
-        "pct": float(result["time_pct"][k]),
+        "pct": float(result.time_pct[k]),
     }
 
 
-def _literature(result: dict[str, Any], joint: str) -> str | None:
+def _literature(result: Result, joint: str) -> str | None:
     band = PEAK_EXTENSOR_PER_LEG.get(joint)
     if band is None:
         return None
-    value = max(0.0, max(result["torque_Nm"][joint])) / 2 / float(result["body"]["total_mass_kg"])
+    value = max(0.0, max(result.torque_Nm[joint])) / 2 / float(result.body.total_mass_kg)
     facts = {
         "joint": joint,
         "value": value,
@@ -131,18 +128,18 @@ def _literature(result: dict[str, Any], joint: str) -> str | None:
     return WORDING[key].format(**facts)
 
 
-def _seat_off(result: dict[str, Any]) -> str:
-    p = result["phases"]["seat_off"]
-    if p["pct"] is None:
+def _seat_off(result: Result) -> str:
+    p = result.phases.seat_off
+    if p.pct is None:
         return WORDING["no_seat_off"]
     return WORDING["seat_off"].format(
-        pct=p["pct"], t=p["t_s"], band=SEAT_OFF_PCT.text(), source=SEAT_OFF_PCT.source
+        pct=p.pct, t=p.t_s, band=SEAT_OFF_PCT.text(), source=SEAT_OFF_PCT.source
     )
 
 
-def _knee_flexor_early(result: dict[str, Any]) -> str | None:
-    off = result["phases"]["seat_off"]["pct"]
-    pct, knee = result["time_pct"], result["torque_Nm"]["knee"]
+def _knee_flexor_early(result: Result) -> str | None:
+    off = result.phases.seat_off.pct
+    pct, knee = result.time_pct, result.torque_Nm["knee"]
     before = [i for i, p in enumerate(pct) if off is not None and p < off]
     if not before:
         return None
@@ -153,17 +150,17 @@ def _knee_flexor_early(result: dict[str, Any]) -> str | None:
     return WORDING["knee_flexor_early"].format(value=-knee[k], pct=pct[k], turn=turn, off=off)
 
 
-def torque_at_limits(result: dict[str, Any]) -> list[dict[str, Any]]:
+def torque_at_limits(result: Result) -> list[dict[str, Any]]:
     """Per joint and side, the nodes where the person's torque sits at its limit: share, seconds, first and last %."""
-    limits = result.get("torque_limits_Nm")
+    limits = result.torque_limits_Nm
     if not limits:
         return []
-    person = (result.get("assistance") or {}).get("person_torque_Nm") or result["torque_Nm"]
-    pct, t = result["time_pct"], result["time_s"]
+    person = (result.assistance.person_torque_Nm if result.assistance else None) or result.torque_Nm
+    pct, t = result.time_pct, result.time_s
     step = (t[-1] - t[0]) / max(1, len(t) - 1)
     out = []
     for joint, lim in limits.items():
-        for side, bound in (("extensor", lim["max_Nm"]), ("flexor", lim["min_Nm"])):
+        for side, bound in (("extensor", lim.max_Nm), ("flexor", lim.min_Nm)):
             tol = max(0.1, AT_LIMIT_REL * abs(bound))
             at = [i for i, v in enumerate(person[joint]) if abs(v - bound) <= tol]
             if at:
@@ -182,30 +179,31 @@ def torque_at_limits(result: dict[str, Any]) -> list[dict[str, Any]]:
     return out
 
 
-def _limits(result: dict[str, Any]) -> list[str]:
-    if not result.get("torque_limits_Nm"):
+def _limits(result: Result) -> list[str]:
+    if not result.torque_limits_Nm:
         return [WORDING["limits_unknown"]]
     hits = torque_at_limits(result)
     return [WORDING["at_limit"].format(**h) for h in hits] or [WORDING["no_limit"]]
 
 
-def _balance(result: dict[str, Any]) -> str | None:
-    foot, balance = result.get("foot"), result.get("balance")
-    if foot and balance:
-        key = "balance_within" if balance.get("cop_within_foot") else "balance_outside"
-        return WORDING[key].format(heel=foot["heel_x_m"], toe=foot["toe_x_m"])
-    cop = [c for c in result.get("cop_x_m", []) if c is not None]
-    return WORDING["no_foot"].format(lo=min(cop), hi=max(cop)) if cop else None
+def _balance(result: Result) -> str:
+    """Whether the centre of pressure stayed within the foot (every result has a foot: the typed result requires
+    one)."""
+    key = "balance_within" if result.balance.cop_within_foot else "balance_outside"
+    return WORDING[key].format(heel=result.foot.heel_x_m, toe=result.foot.toe_x_m)
 
 
-def _assist(result: dict[str, Any]) -> list[str]:
-    red = ((result.get("assistance") or {}).get("reduction_pct") or {}).get("person_peak_torque") or {}
-    kinds = (result.get("assistance") or {}).get("kinds") or {}
-    return [WORDING["assist"].format(joint=j, value=red[j]) for j in kinds if j in red]
+def _assist(result: Result) -> list[str]:
+    assistance = result.assistance
+    if assistance is None or assistance.reduction_pct is None:
+        return []
+    red = assistance.reduction_pct.person_peak_torque
+    return [WORDING["assist"].format(joint=j, value=red[j]) for j in assistance.kinds if j in red]
 
 
-def _strength_part(result: dict[str, Any], joint: str) -> str:
-    scenario = result.get("scenario") or {}
+def _strength_part(result: Result, joint: str) -> str:
+    # the scenario is the canonical scenario's JSON object (Result.scenario: dict; its fields: solver/scenario.py)
+    scenario = result.scenario
     torque_field, angle_field = STRENGTH_FIELDS[joint]
     torque, angle = scenario.get(torque_field), scenario.get(angle_field)
     pct = scenario.get("knee_strength_pct", 100.0) if joint == "knee" else 100.0
@@ -216,19 +214,19 @@ def _strength_part(result: dict[str, Any], joint: str) -> str:
         text = WORDING["strength_pct"].format(joint=joint, pct=pct)
     else:
         text = WORDING["strength_healthy"].format(joint=joint)
-    limits = (result.get("torque_limits_Nm") or {}).get(joint)
-    if limits and torque is None:  # a measured strength already says its bound
-        text += WORDING["strength_limit"].format(limit=limits["max_Nm"])
+    limits = result.torque_limits_Nm.get(joint)
+    if limits is not None and torque is None:  # a measured strength already says its bound
+        text += WORDING["strength_limit"].format(limit=limits.max_Nm)
     return text
 
 
-def _strength(result: dict[str, Any]) -> str:
+def _strength(result: Result) -> str:
     """Which strength the solve used, at the knee and the hip: measured (and what the model made of it), a share of
     a healthy adult's, or a healthy adult's."""
     return WORDING["strength"].format(knee=_strength_part(result, "knee"), hip=_strength_part(result, "hip"))
 
 
-def solve_summary(result: dict[str, Any]) -> dict[str, Any]:
+def solve_summary(result: Result) -> dict[str, Any]:
     """Sentences (in reading order) and the numbers they were made from."""
     peaks = {j: _peak(result, j) for j in LEG_JOINTS}
     hardest = max(peaks.values(), key=lambda p: float(p["per_kg_leg"]))
@@ -240,7 +238,7 @@ def solve_summary(result: dict[str, Any]) -> dict[str, Any]:
     sentences.append(_strength(result))
     sentences += _limits(result)
     sentences += _assist(result)
-    sentences += [s for s in (_balance(result),) if s]
+    sentences.append(_balance(result))
     return {
         "sentences": sentences,
         "hardest_joint": hardest["joint"],
@@ -262,15 +260,15 @@ def _range(what: str, values: list[float], labels: list[str], fmt: str) -> str:
     )
 
 
-def compare_summary(results: list[dict[str, Any]]) -> dict[str, Any]:
+def compare_summary(results: list[Result]) -> dict[str, Any]:
     """Per solve its own summary; across solves how seat-off, the leg joints' peaks and the GRF differ.
 
     Labels enter the sentences as they are: text, which the pages show with textContent, never as HTML."""
-    labels = [str(r.get("label") or r["scenario_id"][:8]) for r in results]
+    labels = [str(r.label or r.scenario_id[:8]) for r in results]
     per_solve = [{"label": lab, **solve_summary(r)} for r, lab in zip(results, labels, strict=True)]
     across: list[str] = []
     if len(results) > 1:
-        offs = [(r["phases"]["seat_off"]["pct"], lab) for r, lab in zip(results, labels, strict=True)]
+        offs = [(r.phases.seat_off.pct, lab) for r, lab in zip(results, labels, strict=True)]
         known = [(v, lab) for v, lab in offs if v is not None]
         if known:
             across.append(
@@ -281,7 +279,7 @@ def compare_summary(results: list[dict[str, Any]]) -> dict[str, Any]:
         for j in LEG_JOINTS:
             vals = [float(s["peaks"][j]["per_kg_leg"]) for s in per_solve]
             across.append(_range(f"The peak {j} torque", vals, labels, "{:.2f} N·m/kg per leg"))
-        grf = [float(r["peaks"]["grf_vertical_max_bw"]) for r in results]
+        grf = [float(r.peaks.grf_vertical_max_bw) for r in results]
         across.append(_range("The peak vertical ground reaction force", grf, labels, "{:.2f} BW"))
         hardest = {s["hardest_joint"] for s in per_solve}
         if len(hardest) > 1:

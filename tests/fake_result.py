@@ -1,7 +1,9 @@
-"""A result-shaped dict without solving, for the figure and summary tests of the fast tier.
+"""Whole typed results without solving, for the figure and summary tests of the fast tier.
 
-Shapes and keys as solver.solution.Solution.to_dict() makes them; the numbers are smooth made-up curves whose
-peaks the tests choose. Never used where the physics matters (the slow tier solves for that)."""
+`fake_result` makes a complete `solver.result.Result` (validated: a renamed or missing field fails here) from the
+few things the tests vary; the numbers are smooth made-up curves whose peaks the tests choose. `as_result` fills a
+hand-made part to a whole result, `with_fields` is a result with some fields replaced (validated again). Never used
+where the physics matters (the slow tier solves for that)."""
 
 from __future__ import annotations
 
@@ -20,8 +22,11 @@ def fake_result(
     peaks_Nm: dict[str, float] | None = None,
     mass_kg: float = 67.08,
     seat_off_pct: float | None = 35.0,
-    foot: bool = False,
-) -> dict[str, Any]:
+    cop_within_foot: bool = True,
+    heel_toe_m: tuple[float, float] = (-0.05, 0.2),
+    torque_limits_Nm: dict[str, dict[str, float]] | None = None,
+    scenario: dict[str, Any] | None = None,
+) -> Result:
     peaks_Nm = peaks_Nm or {"ankle": -60.0, "knee": 150.0, "hip": 120.0, "lumbar": 20.0, "thoracic": 8.0, "neck": 1.0}
     pct = [100.0 * k / (n - 1) for k in range(n)]
     shape = [math.sin(math.pi * p / 100.0) for p in pct]  # 0 at the ends, 1 in the middle
@@ -30,7 +35,7 @@ def fake_result(
         "scenario_id": sid,
         "label": label,
         "scenario": {"duration_s": 1.8, "seat_height_pct": 100.0, "knee_effort_weight": 1.0, "knee_strength_pct": 100.0,
-                     "trunk_flexion_deg": 0.0, "num_nodes": n - 1},
+                     "trunk_flexion_deg": 0.0, "num_nodes": n - 1, **(scenario or {})},
         "body": {"name": "paper", "total_mass_kg": mass_kg},
         "body_weight_N": mass_kg * 9.81,
         "time_s": [1.8 * p / 100 for p in pct],
@@ -45,6 +50,9 @@ def fake_result(
         "seat_force_N": {"x": [0.0] * n, "y": [300.0 * max(0.0, 1 - p / 35) for p in pct]},
         "com_m": {"x": [0.1 * p / 100 for p in pct], "y": [0.5 + 0.4 * p / 100 for p in pct]},
         "cop_x_m": [0.02 + 0.05 * s for s in shape],
+        "foot": {"length_m": heel_toe_m[1] - heel_toe_m[0], "ankle_height_m": 0.07, "heel_x_m": heel_toe_m[0],
+                 "toe_x_m": heel_toe_m[1]},
+        "balance": {"cop_constrained": True, "cop_within_foot": cop_within_foot, "min_vertical_grf_bw": 0.4},
         "phases": {
             "seat_off": {"pct": seat_off_pct, "t_s": None if seat_off_pct is None else 0.018 * seat_off_pct},
             "max_dorsiflexion": {"pct": 45.0, "t_s": 0.81},
@@ -57,18 +65,23 @@ def fake_result(
                     "max_flexor_torque_Nm": max(0.0, -peaks_Nm[j]),
                     "peak_abs_torque_Nm": abs(peaks_Nm[j]),
                     "peak_abs_torque_Nm_per_kg": abs(peaks_Nm[j]) / mass_kg,
+                    "peak_abs_velocity_deg_s": 50.0,
+                    "range_of_motion_deg": 90.0,
                 }
                 for j in JOINTS
             },
             "grf_vertical_max_N": mass_kg * 9.81 * 1.3,
             "grf_vertical_max_bw": 1.3,
         },
+        "torque_limits_Nm": torque_limits_Nm or {},
         "solver": {"status": "Solve_Succeeded", "iterations": 10, "wall_time_s": 0.5, "model_version": "x"},
     }
-    if foot:
-        res["foot"] = {"heel_x_m": -0.05, "toe_x_m": 0.2, "length_m": 0.25}
-        res["balance"] = {"cop_constrained": True, "cop_within_foot": True, "min_vertical_grf_bw": 0.4}
-    return res
+    return as_result(res)
+
+
+def with_fields(result: Result, **changes: Any) -> Result:
+    """`result` with some top-level fields replaced, validated again (a frozen result is never changed in place)."""
+    return Result.from_dict({**result.to_dict(), **changes})
 
 
 def as_result(partial: dict[str, Any]) -> Result:

@@ -11,10 +11,11 @@ import pytest
 from app import figures
 from app.figures import compare_figures
 from app.literature import PEAK_EXTENSOR_PER_LEG, SEAT_OFF_PCT
+from solver.result import Result
 from tests.fake_result import fake_result
 
 
-def _many(n: int) -> list[dict]:
+def _many(n: int) -> list[Result]:
     return [fake_result(sid=f"{i:064x}", label=f"solve {i}") for i in range(n)]
 
 
@@ -59,14 +60,14 @@ def test_literature_bands_sit_on_the_knee_and_hip_with_their_source():
     assert "literature" not in json.dumps(compare_figures(_many(1))["figures"]["angle_deg"]["data"])
 
 
-def test_the_centre_of_pressure_is_drawn_against_the_foot_when_the_model_has_one():
-    without = compare_figures([fake_result()])["figures"]["cop_x_m"]
-    assert [t["name"] for t in without["data"]] == ["fake"]
-    assert "no foot" in without["layout"]["title"]["text"]
-    with_foot = compare_figures([fake_result(foot=True)])["figures"]["cop_x_m"]
-    outline = with_foot["data"][0]
-    assert outline["name"].startswith("the foot") and min(outline["y"]) == -0.05 and max(outline["y"]) == 0.2
-    assert with_foot["data"][1]["y"] == fake_result()["cop_x_m"]
+def test_the_centre_of_pressure_is_drawn_against_the_foot():
+    res = fake_result(heel_toe_m=(-0.06, 0.21))
+    fig = compare_figures([res, fake_result(sid="b" * 64, label="other")])["figures"]["cop_x_m"]
+    outline = fig["data"][0]
+    assert outline["name"].startswith("the foot") and min(outline["y"]) == -0.06 and max(outline["y"]) == 0.21
+    assert [t["name"] for t in fig["data"][1:]] == ["fake", "other"]
+    assert fig["data"][1]["y"] == res.cop_x_m and fig["data"][1]["x"] == res.time_pct
+    assert "shaded: the foot from heel to toe" in fig["layout"]["title"]["text"]
 
 
 def test_labels_are_escaped_and_text_is_at_least_13_px():
@@ -116,3 +117,38 @@ def test_study_plots_start_at_zero_name_fields_in_words_and_draw_the_bands():
     assert sorted(t["yaxis"] for t in bands) == ["y2", "y3"]  # knee and hip
     assert all(v["rangemode"] == "tozero" for k, v in figs["peak_torque_Nm_per_kg"]["layout"].items()
                if k.startswith("yaxis"))
+
+
+@pytest.mark.slow
+def test_the_figures_of_solved_results_draw_their_own_series(solved):
+    """Real solves' stored results (as the worker stores them, read back as the API reads them): every grid's
+    curves, the centre of mass path, the centre of pressure and the phase marks are the results' own fields."""
+    stored = [solved(num_nodes=50).result(), solved(num_nodes=50, assist_knee_pct=30).result()]
+    results = [Result.from_json(json.dumps(r.to_dict(label=False), allow_nan=False)) for r in stored]
+    body = compare_figures(results)
+    assert body["ids"] == [r.scenario_id for r in results] and body["labels"] == [r.scenario_id[:8] for r in results]
+    figs = body["figures"]
+    series = {
+        "torque_Nm": lambda r: r.torque_Nm,
+        "torque_Nm_per_kg": lambda r: r.torque_Nm_per_kg,
+        "angle_deg": lambda r: r.angle_deg,
+        "angular_velocity_deg_s": lambda r: r.angular_velocity_deg_s,
+        "grf_N": lambda r: {"x": r.grf_N.x, "y": r.grf_N.y},
+        "grf_bw": lambda r: {"x": r.grf_bw.x, "y": r.grf_bw.y},
+        "seat_force_N": lambda r: {"x": r.seat_force_N.x, "y": r.seat_force_N.y},
+    }
+    for key, read in series.items():
+        traces = [t for t in figs[key]["data"] if t.get("legendgroup") != "literature"]
+        panels = list(read(results[0]))
+        assert len(traces) == len(results) * len(panels), key
+        for i, res in enumerate(results):
+            for p, sub in enumerate(panels):
+                t = traces[i * len(panels) + p]
+                assert t["name"] == body["labels"][i] and t["x"] == res.time_pct and t["y"] == read(res)[sub], key
+        seat_off = [s["x0"] for s in figs[key]["layout"]["shapes"] if s["y0"] == 0.0]
+        assert seat_off == [r.phases.seat_off.pct for r in results for _ in panels], key
+    com = [t for t in figs["com_m"]["data"] if t["mode"] == "lines"]
+    assert [(t["x"], t["y"]) for t in com] == [(r.com_m.x, r.com_m.y) for r in results]
+    cop = figs["cop_x_m"]["data"]
+    assert min(cop[0]["y"]) == results[0].foot.heel_x_m and max(cop[0]["y"]) == results[0].foot.toe_x_m
+    assert [t["y"] for t in cop[1:]] == [r.cop_x_m for r in results]

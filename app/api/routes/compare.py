@@ -15,6 +15,7 @@ from app.figures import compare_figures
 from app.limits import compare_slot
 from app.schemas import ComparePublic
 from app.summary import compare_summary
+from solver.result import Result
 
 IDS_PATTERN = r"^[^,]*[^,\s][^,]*(,[^,]*[^,\s][^,]*){0,11}$"
 router = APIRouter(tags=["compare"])
@@ -52,7 +53,7 @@ def read_compare(
     return Response(compare_body(conn, wanted, client, _answer), media_type="application/json")
 
 
-def _answer(results: list[dict[str, Any]]) -> dict[str, Any]:
+def _answer(results: list[Result]) -> dict[str, Any]:
     return {**compare_figures(results), "summary": compare_summary(results)}
 
 
