@@ -75,13 +75,15 @@ def results() -> list[dict]:
 
 def build_times(res: list[dict], repeats: int) -> dict[int, float]:
     from app.figures import compare_figures
+    from solver.result import Result
 
+    typed = [Result.from_dict(r) for r in res]  # the figures read the typed result, as the route passes it
     out = {}
     for n in (1, 4, 12):
         times = []
         for _ in range(repeats):
             t0 = time.perf_counter()
-            json.dumps(compare_figures(res[:n]))
+            json.dumps(compare_figures(typed[:n]))
             times.append(time.perf_counter() - t0)
         out[n] = statistics.median(times)
     return out

@@ -245,9 +245,9 @@ class Basin(_Frozen):
 
     start: str
     """the start of the scan (or atlas point, or seed) it descends from"""
-    run: str
+    run: str = ""
     """this run: the start on the coarse grid, `<start>@N` refined on N nodes, `<start>@N/so<k>` a probe of the
-    seat-off line search that put seat-off on node k"""
+    seat-off line search that put seat-off on node k ("" in results stored before the field existed)"""
     num_nodes: int
     objective: float
     converged: bool
