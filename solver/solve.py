@@ -27,8 +27,20 @@ from solver.strategy import RawSolution, Seeds, StartRun, search
 from solver.time_limit import DEFAULT_TIME_LIMIT_S
 from solver.version import SOLVER_SETTINGS
 
-# The scan runs on this grid; finer grids start from its optimum, interpolated.
+# The scan runs on this grid; finer grids start from its optimum, interpolated. The atlas is stored on it, and the
+# dense search (the atlas builder's) always runs on it.
 COARSE_NODES = int(SOLVER_SETTINGS["coarse_nodes"])  # type: ignore[call-overload]
+# A long rise is scanned on a finer coarse grid: at 30 nodes its step misled the scan (docs/decisions.md).
+_LONG: dict[str, float] = SOLVER_SETTINGS["long_rise"]  # type: ignore[assignment]
+LONG_RISE_S = float(_LONG["above_duration_s"])
+LONG_COARSE_NODES = int(_LONG["coarse_nodes"])
+
+
+def coarse_nodes(scenario: Scenario, dense: bool = False) -> int:
+    """The grid the scan (or the atlas or seed start) runs on for this scenario."""
+    return LONG_COARSE_NODES if scenario.duration_s > LONG_RISE_S and not dense else COARSE_NODES
+
+
 # A warm start from a neighbour's optimum that needs more than this has not carried over: the full strategy runs.
 SEED_MAX_ITER = 60
 # The atlas path: this many nearest atlas points start the coarse search (solver/atlas.py).
@@ -46,6 +58,8 @@ def prepare(num_nodes: int) -> Prepared:
     """Everything a solve at this node count needs (its grid, the coarse grid and the refinement grids)."""
     for level in [COARSE_NODES, *refinement_levels(num_nodes)] if num_nodes > COARSE_NODES else []:
         prepare_grid(level)
+    if num_nodes > LONG_COARSE_NODES:
+        prepare_grid(LONG_COARSE_NODES)
     return prepare_grid(num_nodes)
 
 
@@ -108,7 +122,8 @@ def solve_raw(
     n = scenario.num_nodes
     if progress is not None:
         progress = _monotone(progress)
-    coarse_scenario = scenario if n <= COARSE_NODES else scenario.with_changes(num_nodes=COARSE_NODES)
+    n_coarse = coarse_nodes(scenario, dense)
+    coarse_scenario = scenario if n <= n_coarse else scenario.with_changes(num_nodes=n_coarse)
     # Seeding the coarse grid, not the target one: a warm start that does not carry over then costs only cheap
     # coarse iterations (at 100 nodes a failing one ran at 40 ms an iteration), and the seeded basin still goes
     # through the refinement. Measured over four sweeps (bench/study_warm.py): 23 s against 40 s when the target
@@ -128,7 +143,7 @@ def solve_raw(
         coarse.atlas_neighbours = tried
     # the dense search stays what the atlas was built with (its points store the refined J without the shift)
     current = (
-        coarse if n <= COARSE_NODES else refine(coarse, scenario, progress, deadline, starts, shift=not dense)
+        coarse if n <= n_coarse else refine(coarse, scenario, progress, deadline, starts, shift=not dense)
     )
     current.path, current.atlas_neighbours = coarse.path, coarse.atlas_neighbours
     current.wall_s = time.perf_counter() - t_start

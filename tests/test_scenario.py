@@ -60,10 +60,10 @@ def test_model_version_enters_the_id(monkeypatch):
     assert Scenario().scenario_id() != before
 
 
-# The default scenario's id at MODEL_VERSION 2.0.0 with the atlas and seat-off search settings (model_variant and
-# shank_angle_deg in the canonical form): an optional field such as assist_profile must not move any existing
-# scenario's cache key.
-DEFAULT_ID = "88f18a91a965cf7f51f53bb237d4cb64d0733b5336e5523c8cd23c8b7d8aa32a"
+# The default scenario's id at MODEL_VERSION 2.0.0 with the atlas, seat-off search and long-rise settings
+# (model_variant and shank_angle_deg in the canonical form): an optional field such as assist_profile must not move
+# any existing scenario's cache key.
+DEFAULT_ID = "23f8952e617222d6594af054ede1b381787cdc7d194a1a753d6657392cb63031"
 KNEE_PROFILE = {"knee": {"points": [[0, 0], [20, 40], [60, 40], [100, 0]], "limit_Nm": 30}}
 
 
