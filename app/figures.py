@@ -180,6 +180,8 @@ def _bands(key: str, panels: list[str], data: list[dict[str, Any]]) -> list[dict
     return out
 
 
+# About 60 lines, kept whole: one figure grid assembled as plain dicts in one pass (what made the comparison
+# fast, bench/RESULTS.md "Comparison").
 def _grid(
     results: list[Result],
     labels: list[str],

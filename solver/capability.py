@@ -434,6 +434,7 @@ def actuator_spec(result: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+# About 60 lines, kept whole: one bisection and its answer, read top to bottom like lowest_seat.
 def least_assistance(
     base: Scenario,
     joints: str = "knee",
@@ -497,6 +498,8 @@ def least_assistance(
     return out
 
 
+# About 70 lines, kept whole: one golden section whose bracket, probes and budget the answer reads at its end;
+# split, that state would travel through five arguments.
 def best_duration(
     base: Scenario,
     goal: str = "least_effort",

@@ -173,6 +173,8 @@ def by_differences(sol: Solution, params: list[Parameter] | None = None) -> dict
     return result
 
 
+# About 60 lines, kept whole: the parametric sensitivity in the order of the maths (KKT matrix, parameter
+# Jacobian, one solve, the outputs); split, each piece would carry the same five arrays.
 def by_nlp(sol: Solution, params: list[Parameter] | None = None) -> dict[str, dict[str, float]]:
     prepared = prepare_grid(sol.scenario.num_nodes)
     solver = prepared.instances["cold"]

@@ -86,6 +86,7 @@ def plotly_js(request: Request, version: str | None = None) -> Response:
     return _conditional(request, _plotly_bytes(), TYPES[".js"], PLOTLY_CACHE)
 
 
+# About 60 lines, kept whole: one table of every form field, read as a list.
 def field_table() -> dict[str, Any]:
     """The scenario fields for the form, from solver.scenario's RANGES and solver.strength's STRENGTH_RANGES (the
     single places the ranges live)."""

@@ -128,6 +128,8 @@ def _sse(event: str, data: dict[str, Any]) -> bytes:
     return f"event: {event}\ndata: {json.dumps(data, allow_nan=False, separators=(',', ':'))}\n\n".encode()
 
 
+# About 60 lines, kept whole: the stream's loop with its heartbeat, limits and end states in one place, so that
+# where the stream ends is seen at once.
 @router.get(
     "/{solve_id}/events",
     summary="Progress as Server-Sent Events",
