@@ -30,15 +30,20 @@ from solver.version import SOLVER_SETTINGS
 # The scan runs on this grid; finer grids start from its optimum, interpolated. The atlas is stored on it, and the
 # dense search (the atlas builder's) always runs on it.
 COARSE_NODES = int(SOLVER_SETTINGS["coarse_nodes"])  # type: ignore[call-overload]
-# A long rise is scanned on a finer coarse grid: at 30 nodes its step misled the scan (docs/decisions.md).
+# A long rise's cold scan runs on a second, finer coarse grid as well: the 30-node step ranked its basins
+# otherwise than 100 nodes do, and so did the 50-node one, each for other rises (docs/decisions.md).
 _LONG: dict[str, float] = SOLVER_SETTINGS["long_rise"]  # type: ignore[assignment]
 LONG_RISE_S = float(_LONG["above_duration_s"])
-LONG_COARSE_NODES = int(_LONG["coarse_nodes"])
+LONG_COARSE_NODES = int(_LONG["second_coarse_nodes"])
 
 
-def coarse_nodes(scenario: Scenario, dense: bool = False) -> int:
-    """The grid the scan (or the atlas or seed start) runs on for this scenario."""
-    return LONG_COARSE_NODES if scenario.duration_s > LONG_RISE_S and not dense else COARSE_NODES
+def _second_scan(scenario: Scenario, path: str) -> bool:
+    """Whether this solve's cold scan also runs on LONG_COARSE_NODES (a long rise refined beyond that grid)."""
+    return (
+        path.startswith("cold")
+        and scenario.duration_s > LONG_RISE_S
+        and scenario.num_nodes > LONG_COARSE_NODES
+    )
 
 
 # A warm start from a neighbour's optimum that needs more than this has not carried over: the full strategy runs.
@@ -59,7 +64,7 @@ def prepare(num_nodes: int) -> Prepared:
     for level in [COARSE_NODES, *refinement_levels(num_nodes)] if num_nodes > COARSE_NODES else []:
         prepare_grid(level)
     if num_nodes > LONG_COARSE_NODES:
-        prepare_grid(LONG_COARSE_NODES)
+        prepare_grid(LONG_COARSE_NODES)  # a long rise's second scan
     return prepare_grid(num_nodes)
 
 
@@ -122,8 +127,7 @@ def solve_raw(
     n = scenario.num_nodes
     if progress is not None:
         progress = _monotone(progress)
-    n_coarse = coarse_nodes(scenario, dense)
-    coarse_scenario = scenario if n <= n_coarse else scenario.with_changes(num_nodes=n_coarse)
+    coarse_scenario = scenario if n <= COARSE_NODES else scenario.with_changes(num_nodes=COARSE_NODES)
     # Seeding the coarse grid, not the target one: a warm start that does not carry over then costs only cheap
     # coarse iterations (at 100 nodes a failing one ran at 40 ms an iteration), and the seeded basin still goes
     # through the refinement. Measured over four sweeps (bench/study_warm.py): 23 s against 40 s when the target
@@ -143,11 +147,36 @@ def solve_raw(
         coarse.atlas_neighbours = tried
     # the dense search stays what the atlas was built with (its points store the refined J without the shift)
     current = (
-        coarse if n <= n_coarse else refine(coarse, scenario, progress, deadline, starts, shift=not dense)
+        coarse if n <= COARSE_NODES else refine(coarse, scenario, progress, deadline, starts, shift=not dense)
     )
+    if _second_scan(scenario, coarse.path):
+        current = _lower_of(current, _scan_on(LONG_COARSE_NODES, scenario, progress, deadline, starts))
     current.path, current.atlas_neighbours = coarse.path, coarse.atlas_neighbours
     current.wall_s = time.perf_counter() - t_start
     return current
+
+
+def _scan_on(
+    nodes: int, scenario: Scenario, progress: ProgressFn | None, deadline: float, starts: list[str] | None
+) -> RawSolution | None:
+    """The cold scan on a `nodes` grid, refined and walked like the first; None when no start converges there."""
+    try:
+        coarse = search(scenario.with_changes(num_nodes=nodes), progress, deadline, starts)
+        return refine(coarse, scenario, progress, deadline, starts)
+    except SolveFailed as exc:
+        if exc.kind == "timed_out":
+            raise
+        return None
+
+
+def _lower_of(first: RawSolution, second: RawSolution | None) -> RawSolution:
+    """The lower of two answers (the first on a tie), reporting every run of both."""
+    if second is None:
+        return first
+    best = second if second.chosen.objective < first.chosen.objective else first
+    best.starts = first.starts + second.starts
+    best.coarse_objectives = {**second.coarse_objectives, **first.coarse_objectives}
+    return best
 
 
 def _from_seed(

@@ -12,9 +12,9 @@ SOLVER_SETTINGS: dict[str, object] = {
     # this order (middle out, so that a good optimum is known early and worse basins are dropped on the way)
     "start_holds_pct": [35, 45, 25, 55, 15, 5],
     "coarse_nodes": 30,
-    # a rise longer than this is scanned on a finer coarse grid (a 30-node step above 0.06 s ranked the basins
-    # otherwise than 100 nodes do, and the best one lost its refinement: docs/decisions.md)
-    "long_rise": {"above_duration_s": 1.8, "coarse_nodes": 50},
+    # a rise longer than this has its cold scan run on a second coarse grid as well, each grid's basins refined
+    # and walked, the lower answer kept (each grid alone misranked the basins of some long rises: docs/decisions.md)
+    "long_rise": {"above_duration_s": 1.8, "second_coarse_nodes": 50},
     "compare_nodes": 100,
     # distinct coarse basins within this share of the best are refined and compared on the compare grid
     "basin_tolerance": 0.03,

@@ -56,3 +56,26 @@ def test_the_answer_is_as_low_as_a_direct_fine_grid_solve_of_each_nearby_hold() 
     chosen = [b for b in basins if b["chosen"]]
     assert len(chosen) == 1 and chosen[0]["run"] == raw.chosen.name and chosen[0]["start"] == "hold15"
     assert chosen[0]["seat_off_pct"] == float(chosen[0]["run"].split("/so")[1])  # it landed on the node it was sent to
+
+
+# bench/atlas.py's random scenario (seed 15) whose cold scan on 30 nodes alone ended 16 % above the dense search:
+# the 30-node step misranked its basins, and the best one's refinement ran out of its budget.
+LONG_HEAVY_RISE = dict(
+    duration_s=3.64,
+    seat_height_pct=101.6,
+    knee_effort_weight=4.98,
+    trunk_flexion_deg=1.9,
+    shank_angle_deg=4.6,
+    model_variant="physical",
+    body_mass_kg=77.9,
+    body_height_m=1.869,
+)
+
+
+@pytest.mark.slow
+def test_a_long_rise_scans_a_second_grid_and_is_as_low_as_the_dense_search() -> None:
+    sc = Scenario(**LONG_HEAVY_RISE)
+    raw = solve_raw(sc)
+    dense = solve_raw(sc, dense=True)
+    assert raw.chosen.objective <= dense.chosen.objective * (1 + 1e-3), (raw.chosen.objective, dense.chosen.objective)
+    assert {r.num_nodes for r in raw.starts} >= {30, 50, 100}  # both coarse grids were scanned
