@@ -7,7 +7,7 @@ Starts its own redis-server (free loopback port), one uvicorn process and one wo
   -> p50/p99 ms; then a fixed-duration concurrent run -> requests/s (client and server share the 2 cores, so the
   figure is a lower bound for the server).
 - cold solve: the same scenario solved directly (solver.api.solve, prepared) and through the API (POST, then
-  polling GET every 100 ms until finished); overhead = API time / direct time - 1 (medians of --repeat runs
+  polling GET every 10 ms until finished: at 100 ms the poll alone added up to 40 % to a 0.26 s solve); overhead = API time / direct time - 1 (medians of --repeat runs
   each, interleaved; direct includes to_dict(), which the API's result needs too).
 Targets (issue #3): cache-hit p99 < 20 ms, >= 500 cache-hit requests/s, cold-solve overhead < 10 %.
 """
@@ -55,6 +55,11 @@ def _forget(redis_url: str, sid: str) -> None:
         Job.fetch(sid, connection=conn, serializer=JSONSerializer).delete()
     except NoSuchJobError:
         pass
+
+
+# The cold solve's poll: short beside a solve of a few tenths of a second, so that the figure is the API's overhead
+# and not the poll's (the cache-hit part does not poll).
+COLD_POLL_S = 0.01
 
 
 def wait_finished(c: httpx.Client, sid: str, timeout_s: float = 300, poll_s: float = 0.1) -> dict:
@@ -141,7 +146,7 @@ def main() -> int:
                     t0 = time.perf_counter()
                     r = c.post("/api/v1/solves", json=fields)
                     assert r.status_code == 202, r.text
-                    body = wait_finished(c, r.json()["id"])
+                    body = wait_finished(c, r.json()["id"], poll_s=COLD_POLL_S)
                     api_s.append(time.perf_counter() - t0)
                     assert body["status"] == "finished", body
                     inner_s.append(body["result"]["solver"]["wall_time_s"])
