@@ -67,7 +67,8 @@ def axis_values(body: StudyCreate) -> Axes:
         else:
             n = int(ax.num)
             start, stop = float(ax.start), float(ax.stop)
-            vals = [start + (stop - start) * k / (n - 1) for k in range(n)]
+            # both ends exactly as sent: 4 + (0.8 - 4) * 2 / 2 is 0.7999999999999998, below duration_s's range
+            vals = [start + (stop - start) * k / (n - 1) for k in range(n - 1)] + [stop]
             if ax.field == "num_nodes":
                 vals = [round(v) for v in vals]
         out.append((ax.field, vals))

@@ -47,7 +47,7 @@ def test_forty_concurrent_compares_leave_health_under_half_a_second(procs: Procs
     base = procs.api(r.url, STS_COMPARE_QUEUE_WAIT_S="60")
     with httpx.Client(base_url=base, timeout=30) as client:
         ids = []
-        for d in (1.4, 1.8, 2.2, 2.6):
+        for d in (1.0, 1.3, 1.8, 2.3):  # the paper's presets: atlas starts, so the four solves are quick
             ids.append(client.post("/api/v1/solves", json={"num_nodes": 100, "duration_s": d}).json()["id"])
         for sid in ids:
             assert poll_until_done(client, sid, 180)["status"] == "finished"

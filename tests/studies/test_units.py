@@ -202,6 +202,14 @@ def test_every_generated_scenario_is_validated(body, field, text):
     assert errs[0]["field"] == field and text in errs[0]["message"], errs
 
 
+def test_a_range_ends_exactly_where_it_was_sent():
+    # schemathesis found it: 4 + (0.8 - 4) * 2 / 2 is 0.7999999999999998, which was refused as below 0.8 s
+    down = _plan({"sweep": [{"field": "duration_s", "start": 4.0, "stop": 0.8, "num": 3}]})
+    assert [p["values"]["duration_s"] for p in down.points] == [0.8, 2.4, 4.0]
+    up = _plan({"sweep": [{"field": "seat_height_pct", "start": 65, "stop": 140, "num": 7}]})
+    assert max(p["values"]["seat_height_pct"] for p in up.points) == 140.0
+
+
 def test_the_cap():
     ok = _plan({"sweep": [{"field": "duration_s", "start": 1, "stop": 2, "num": STUDY_MAX_POINTS}]})
     assert len(ok.points) == STUDY_MAX_POINTS
