@@ -28,7 +28,7 @@ from solver.exceptions import SolveFailed
 from solver.ipopt import ProgressFn
 from solver.problem import N_VARS_PER_NODE, ROWS_PER_NODE, ConstraintViews
 from solver.scenario import Scenario
-from solver.solution import _seat_off_finder
+from solver.solution import seat_off_finder
 from solver.strategy import RawSolution, Seeds, StartRun, search
 from solver.version import SOLVER_SETTINGS
 
@@ -83,6 +83,7 @@ class _Walk:
         self.node_of = node_of
         self.runs: list[StartRun] = []
         self.probes = 0
+        self.timed_out = False  # the solve's time limit came during a probe: the answer so far stands
         self.at: dict[int, StartRun | None] = {}
         lo, hi = SEAT_OFF_RANGE
         self.k_lo, self.k_hi = max(1, int(np.ceil(lo * self.n))), min(self.n - 1, int(np.floor(hi * self.n)))
@@ -95,7 +96,7 @@ class _Walk:
         """J at seat-off node k, warm-started from the solved node nearest to k (the lower J on a tie)."""
         if k in self.at:
             return self.objective(k)
-        if not self.k_lo <= k <= self.k_hi or self.probes >= MAX_PROBES:
+        if not self.k_lo <= k <= self.k_hi or self.probes >= MAX_PROBES or self.timed_out:
             return float("inf")
         self.probes += 1
         solved = [(abs(j - k), r.objective, j, r) for j, r in self.at.items() if r is not None]
@@ -108,8 +109,8 @@ class _Walk:
         try:
             out = search(self.scenario, self.progress, self.deadline, seeds=seeds, activity="refining")
         except SolveFailed as exc:
-            if exc.kind == "timed_out":
-                raise
+            # a probe cut by the time limit ends the walk, not the solve: the optimum it started from stands
+            self.timed_out = self.timed_out or exc.kind == "timed_out"
             self.at[k] = None
             return float("inf")
         run = out.chosen
@@ -128,7 +129,7 @@ def seat_off_search(
     """The lowest optimum along the seat-off nodes of `current`'s grid, downhill from its chosen one; the probes
     join `current.starts`, and the chosen one is replaced when a probe is lower."""
     n = current.problem.num_intervals
-    finder = _seat_off_finder(scenario, current.conditions.params(current.chosen.stages[-1].contact_width_m))
+    finder = seat_off_finder(scenario, current.conditions.params(current.chosen.stages[-1].contact_width_m))
 
     def node_of(w: np.ndarray) -> int | None:
         pct = finder(w)

@@ -100,7 +100,7 @@ def _functions() -> dict[str, ca.Function]:
     return continuous_functions()
 
 
-def _seat_off_finder(scenario: Scenario, p: np.ndarray):  # type: ignore[no-untyped-def]
+def seat_off_finder(scenario: Scenario, p: np.ndarray):  # type: ignore[no-untyped-def]
     """w -> seat-off in % of the movement on this scenario's grid (the first node after the start whose applied
     seat force is below SEAT_OFF_SHARE_OF_BW), from the midpoint seat forces as in Solution."""
     f = _functions()
@@ -391,7 +391,7 @@ class Solution:
         for run in self.raw.starts:
             n = run.num_nodes or self.scenario.num_nodes
             if n not in seat_off:
-                seat_off[n] = _seat_off_finder(self.scenario.with_changes(num_nodes=n), self.params)
+                seat_off[n] = seat_off_finder(self.scenario.with_changes(num_nodes=n), self.params)
             out.append(
                 Basin(
                     start=run.start,

@@ -159,13 +159,12 @@ def solve_raw(
 def _scan_on(
     nodes: int, scenario: Scenario, progress: ProgressFn | None, deadline: float, starts: list[str] | None
 ) -> RawSolution | None:
-    """The cold scan on a `nodes` grid, refined and walked like the first; None when no start converges there."""
+    """The cold scan on a `nodes` grid, refined and walked like the first; None when no start converges there or
+    the time limit comes first (the first grid's answer then stands: a second opinion must not cost the answer)."""
     try:
         coarse = search(scenario.with_changes(num_nodes=nodes), progress, deadline, starts)
         return refine(coarse, scenario, progress, deadline, starts)
-    except SolveFailed as exc:
-        if exc.kind == "timed_out":
-            raise
+    except SolveFailed:
         return None
 
 

@@ -79,3 +79,23 @@ def test_a_long_rise_scans_a_second_grid_and_is_as_low_as_the_dense_search() -> 
     dense = solve_raw(sc, dense=True)
     assert raw.chosen.objective <= dense.chosen.objective * (1 + 1e-3), (raw.chosen.objective, dense.chosen.objective)
     assert {r.num_nodes for r in raw.starts} >= {30, 50, 100}  # both coarse grids were scanned
+
+
+@pytest.mark.slow
+def test_the_time_limit_in_a_probe_or_a_second_scan_keeps_the_answer_found(monkeypatch: pytest.MonkeyPatch) -> None:
+    import solver.shift as shift
+    import solver.solve as solve_mod
+    from solver.exceptions import SolveFailed
+
+    sc = Scenario(num_nodes=50)
+    raw = solve_raw(sc)
+    chosen = raw.chosen
+
+    def out_of_time(*args: object, **kwargs: object) -> None:
+        raise SolveFailed("timed_out", "the time limit was reached", solver_status="time limit")
+
+    monkeypatch.setattr(shift, "search", out_of_time)  # narrow fake: every probe meets the deadline
+    walked = shift.seat_off_search(raw, sc, None, time.perf_counter() + 60)
+    assert walked.chosen is chosen and not any("/so" in r.name for r in walked.starts[len(raw.starts) :])
+    monkeypatch.setattr(solve_mod, "search", out_of_time)
+    assert solve_mod._scan_on(50, Scenario(duration_s=2.5), None, time.perf_counter() + 60, None) is None
