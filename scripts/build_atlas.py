@@ -1,11 +1,14 @@
 """Build the atlas of best-known optima: python scripts/build_atlas.py [--points N] [--workers W] [--check K]
+[--hints]
 
 Design, per model variant: a scrambled Sobol sequence (fixed seed) over solver.atlas.AXES, the paper's
 presets, and the range corners (each axis at its low and its high end, the other fields at their defaults). Each
 point is solved at the compare grid by the dense search (solver.solve.solve_raw(dense=True)), and the coarse
-optimum of the lineage that won there is stored. Points whose dense search fails (no rise exists, or none was
-found) are left out and counted. Prints the run time and the file's size and version; `--check K` re-solves K
-points of the shipped atlas and compares them with what is stored (exact, as float32).
+optimum of the lineage that won there is stored, with the seat-off its own line search reaches from that stored
+optimum (solver.solve.seat_off_of_atlas_point: where an online solve begins its walk). Points whose dense search
+fails (no rise exists, or none was found) are left out and counted. Prints the run time and the file's size and
+version; `--check K` re-solves K points of the shipped atlas and compares them with what is stored (exact, as
+float32); `--hints` recomputes only the stored seat-offs of an existing file (a minute, not the dense search).
 """
 
 from __future__ import annotations
@@ -28,11 +31,11 @@ from solver import atlas  # noqa: E402
 from solver.codegen import source_key  # noqa: E402
 from solver.exceptions import SolveFailed  # noqa: E402
 from solver.scenario import MODEL_VARIANTS, Scenario  # noqa: E402
-from solver.solve import COARSE_NODES, solve_raw  # noqa: E402
+from solver.solve import COARSE_NODES, seat_off_of_atlas_point, solve_raw  # noqa: E402
 from solver.strategy import StartRun  # noqa: E402
 from solver.version import MODEL_VERSION, SOLVER_SETTINGS  # noqa: E402
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: each point's seat-off (seat_off_pct) is stored
 SOBOL_SEED = 20261217
 # Bodies outside this body-mass index are not sampled (a 200 kg, 1.2 m person is in the valid ranges but no
 # design point is spent on them; their solves start from the nearest point like any other).
@@ -98,27 +101,58 @@ def best_coarse_lineage(scenario: Scenario) -> StartRun | None:
                     COARSE_NODES)
 
 
-def _solve_point(sc_json: str) -> tuple[str, StartRun | None, float]:
+def as_stored(run: StartRun) -> StartRun:
+    """The run as the file holds it (float32): what an online solve starts from, so what s_off is computed from."""
+    def f32(a: Any) -> np.ndarray:
+        return np.asarray(a, dtype=np.float32).astype(float)
+
+    return StartRun(run.name, [], f32(run.w), run.objective, True, f32(run.lam_x), f32(run.lam_g), run.num_nodes)
+
+
+def _solve_point(sc_json: str) -> tuple[str, StartRun | None, float | None, float]:
     t0 = time.perf_counter()
-    run = best_coarse_lineage(Scenario.model_validate(json.loads(sc_json)))
-    return sc_json, run, time.perf_counter() - t0
+    scenario = Scenario.model_validate(json.loads(sc_json))
+    run = best_coarse_lineage(scenario)
+    seat_off = None if run is None else seat_off_of_atlas_point(scenario, as_stored(run))
+    return sc_json, run, seat_off, time.perf_counter() - t0
+
+
+def _seat_off_of(item: tuple[str, StartRun]) -> float | None:
+    sc_json, run = item
+    return seat_off_of_atlas_point(Scenario.model_validate(json.loads(sc_json)), run)
+
+
+def entry_run(entry: atlas.Entry) -> StartRun:
+    return StartRun(entry.start, [], entry.w, entry.objective, True, entry.lam_x, entry.lam_g, COARSE_NODES)
 
 
 def build(points_per_variant: int, workers: int, path: Path) -> None:
     scenarios = design(points_per_variant)
     t0 = time.perf_counter()
     entries: list[tuple[Scenario, StartRun]] = []
+    seat_off: list[float | None] = []
     failed = 0
     with Pool(workers) as pool:
-        for i, (sc_json, run, dt) in enumerate(pool.imap(_solve_point, [s.canonical_json() for s in scenarios])):
+        for i, (sc_json, run, s_off, dt) in enumerate(
+            pool.imap(_solve_point, [s.canonical_json() for s in scenarios])
+        ):
             if run is None:
                 failed += 1
             else:
                 entries.append((Scenario.model_validate(json.loads(sc_json)), run))
+                seat_off.append(s_off)
             if i % 20 == 0:
                 print(f"{i + 1}/{len(scenarios)} points, {failed} without a rise, last {dt:.1f} s", flush=True)
     wall = time.perf_counter() - t0
-    meta = {
+    atlas.save(path, _meta(points_per_variant, len(entries), failed), entries, seat_off)
+    size = path.stat().st_size
+    print(f"atlas: {len(entries)} points ({failed} design points without a rise) in {wall:.0f} s on {workers} "
+          f"workers; {size / 1e6:.2f} MB; version {atlas.file_version(path)}")
+    print(f'set SOLVER_SETTINGS["atlas"] = "{atlas.file_version(path)}" in solver/version.py')
+
+
+def _meta(points_per_variant: int, points: int, failed: int) -> dict[str, Any]:
+    return {
         "format": FORMAT_VERSION,
         "model_version": MODEL_VERSION,
         "coarse_nodes": COARSE_NODES,
@@ -127,13 +161,26 @@ def build(points_per_variant: int, workers: int, path: Path) -> None:
         "design": {"sobol_seed": SOBOL_SEED, "points_per_variant": points_per_variant, "bmi_range": BMI_RANGE,
                    "significant_digits": SIGNIFICANT},
         "axes": [{"field": ax.field, "log": ax.log, "range": list(ax.bounds)} for ax in atlas.AXES],
-        "points": len(entries),
+        "points": points,
         "without_rise": failed,
+        "seat_off": "seat_off_pct: the seat-off, % of the movement, its own line search reaches on the compare grid",
     }
-    atlas.save(path, meta, entries)
-    size = path.stat().st_size
-    print(f"atlas: {len(entries)} points ({failed} design points without a rise) in {wall:.0f} s on {workers} "
-          f"workers; {size / 1e6:.2f} MB; version {atlas.file_version(path)}")
+
+
+def hints(workers: int, path: Path) -> None:
+    """Recompute the stored seat-offs of an existing atlas from its stored optima, keeping everything else."""
+    old = atlas.read(path)
+    t0 = time.perf_counter()
+    entries = [(old.scenarios[i], entry_run(old.entry(i))) for i in range(len(old.scenarios))]
+    with Pool(workers) as pool:
+        seat_off = pool.map(_seat_off_of, [(sc.canonical_json(), run) for sc, run in entries])
+    design_meta = old.meta["design"]
+    meta = _meta(int(design_meta["points_per_variant"]), len(entries), int(old.meta["without_rise"]))
+    meta["design"] = design_meta
+    atlas.save(path, meta, entries, seat_off)
+    print(f"atlas: seat-offs of {len(entries)} points ({sum(s is None for s in seat_off)} without) in "
+          f"{time.perf_counter() - t0:.0f} s on {workers} workers; {path.stat().st_size / 1e6:.2f} MB; "
+          f"version {atlas.file_version(path)}")
     print(f'set SOLVER_SETTINGS["atlas"] = "{atlas.file_version(path)}" in solver/version.py')
 
 
@@ -149,7 +196,10 @@ def check(count: int, path: Path) -> int:
             np.array_equal(np.asarray(getattr(run, k), dtype=np.float32), getattr(shipped, k)[i])
             for k in ("w", "lam_x", "lam_g")
         )
-        print(f"point {i}: {'reproduced' if same else 'DIFFERS'} ({entry.start}, J {entry.objective:.1f})")
+        # s_off from the stored optimum, as the builder computed it
+        same = same and seat_off_of_atlas_point(entry.scenario, entry_run(entry)) == entry.seat_off_pct
+        print(f"point {i}: {'reproduced' if same else 'DIFFERS'} ({entry.start}, J {entry.objective:.1f}, "
+              f"seat-off {entry.seat_off_pct} %)")
         bad += not same
     return 1 if bad else 0
 
@@ -160,9 +210,14 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--output", type=Path, default=atlas.ATLAS_PATH)
     ap.add_argument("--check", type=int, default=0, help="re-solve this many stored points instead of building")
+    ap.add_argument("--hints", action="store_true",
+                    help="recompute only the stored seat-offs of the file (from its stored optima)")
     args = ap.parse_args()
     if args.check:
         return check(args.check, args.output)
+    if args.hints:
+        hints(args.workers, args.output)
+        return 0
     build(args.points, args.workers, args.output)
     return 0
 

@@ -12,6 +12,7 @@ its nearest atlas points (in normalised parameters, within its model variant) in
 | d      | Euclidean distance between two scenarios' coordinates                         | 1    |
 | w      | a coarse optimum's primal point (solver.problem.VariableViews layout)          | -    |
 | lam    | its multipliers (lam_x per variable, lam_g per constraint row)                 | -    |
+| s_off  | the seat-off its own solve's line search reached on the compare grid           | %    |
 """
 
 from __future__ import annotations
@@ -102,6 +103,7 @@ class Entry:
     lam_g: np.ndarray
     objective: float
     start: str
+    seat_off_pct: float | None = None  # s_off; None in a file built before it was stored
 
 
 @dataclass(frozen=True)
@@ -115,6 +117,7 @@ class Atlas:
     lam_g: np.ndarray
     objective: np.ndarray
     start: np.ndarray
+    seat_off_pct: np.ndarray  # (P,), NaN where unknown
 
     def entry(self, i: int) -> Entry:
         return Entry(
@@ -125,6 +128,7 @@ class Atlas:
             self.lam_g[i].astype(float),
             float(self.objective[i]),
             str(self.start[i]),
+            None if np.isnan(self.seat_off_pct[i]) else float(self.seat_off_pct[i]),
         )
 
     def nearest(self, scenario: Scenario, k: int, radius: float = math.inf) -> list[tuple[float, Entry]]:
@@ -143,8 +147,10 @@ def file_version(path: Path = ATLAS_PATH) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()[:12]
 
 
-def save(path: Path, meta: dict[str, Any], entries: list[tuple[Scenario, Any]]) -> None:
-    """Write the atlas: per point its scenario (canonical JSON) and its coarse optimum, as float32."""
+def save(
+    path: Path, meta: dict[str, Any], entries: list[tuple[Scenario, Any]], seat_off_pct: list[float | None]
+) -> None:
+    """Write the atlas: per point its scenario (canonical JSON), its coarse optimum as float32 and s_off."""
     path.parent.mkdir(parents=True, exist_ok=True)
     runs = [run for _, run in entries]
     np.savez_compressed(
@@ -156,6 +162,7 @@ def save(path: Path, meta: dict[str, Any], entries: list[tuple[Scenario, Any]]) 
         lam_g=np.array([r.lam_g for r in runs], dtype=np.float32),
         objective=np.array([r.objective for r in runs]),
         start=np.array([r.start for r in runs]),
+        seat_off_pct=np.array([np.nan if s is None else s for s in seat_off_pct], dtype=float),
     )
 
 
@@ -175,6 +182,7 @@ def read(path: Path) -> Atlas:
             data["lam_g"][keep],
             data["objective"][keep],
             data["start"][keep],
+            data["seat_off_pct"][keep] if "seat_off_pct" in data.files else np.full(len(keep), np.nan),
         )
 
 

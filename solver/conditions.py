@@ -15,6 +15,7 @@ The person's torque is u - d (profile) or (1 - a) u (share); the bounds of a pla
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 from functools import cache
 
@@ -54,7 +55,8 @@ COST_SCALE = 1.0e4  # J is of order (100 N m)^2 s
 
 
 @cache
-def _functions() -> dict[str, ca.Function]:
+def point_functions() -> dict[str, ca.Function]:
+    """The named point-wise functions (solver.dynamics), built once per process and shared (25 ms a build)."""
     return continuous_functions()
 
 
@@ -138,13 +140,13 @@ def start_pose(scenario: Scenario, body: Body) -> np.ndarray:
 
 
 def _hip(q: np.ndarray, p: np.ndarray) -> np.ndarray:
-    joints, _ = _functions()["points"](q, p)
+    joints, _ = point_functions()["points"](q, p)
     return np.asarray(joints)[:, 2]
 
 
 def static_torques(q: np.ndarray, p: np.ndarray) -> np.ndarray:
     """u with B u + Q_seat(q, 0) = dV/dq: the torques that hold pose q still."""
-    f = _functions()
+    f = point_functions()
     zero = np.zeros(N_LINKS)
     dv = np.asarray(f["potential_gradient"](q, p)).ravel()
     q_passive = np.asarray(f["generalized_forces"](q, zero, zero, p)).ravel()  # seat only, at rest
@@ -177,6 +179,26 @@ def _place_seat(q0: np.ndarray, base: np.ndarray) -> tuple[float, float]:
             lo = mid
     pen = 0.5 * (lo + hi)
     return hip_y + pen, pen
+
+
+_SHARED: OrderedDict[tuple[str, float], Conditions] = OrderedDict()
+_SHARED_MAX = 32
+
+
+def shared_conditions(scenario: Scenario, eps: float) -> Conditions:
+    """conditions_for(scenario, eps), built once per scenario (all its fields, the grid's too) and width, and
+    shared: read it, never change it. A solve builds the same conditions for each of its searches, and the seat
+    placement's bisection cost 12 ms a time (a fifth of the default's solve, ten times over)."""
+    key = (scenario.model_dump_json(), eps)
+    if key in _SHARED:
+        _SHARED.move_to_end(key)
+        return _SHARED[key]
+    cond = _SHARED[key] = conditions_for(scenario, eps)
+    for array in (cond.q_start, cond.q_end, cond.u_start, cond.u_end, cond.lbx, cond.ubx):
+        array.flags.writeable = False  # shared between searches: a change would leak into the next one
+    if len(_SHARED) > _SHARED_MAX:
+        _SHARED.popitem(last=False)
+    return cond
 
 
 def conditions_for(scenario: Scenario, eps: float, body: Body | None = None, **model: float) -> Conditions:

@@ -91,9 +91,11 @@ def refine(
     first refinement only the best goes on (finer grids cost more), and basins far above the best are not worth
     refining at all. Competing basins get an iteration budget: one that needs more has left its basin. When no
     basin carries over, that grid is searched afresh. With `shift`, the first finer grid's answer then walks
-    the seat-off ripple downhill there (solver/shift.py) before it goes on."""
+    the seat-off ripple downhill there (solver/shift.py) before it goes on, beginning at the seat-off hint of the
+    chosen lineage's atlas point when it has one."""
     history = list(coarse.starts)
     current = coarse
+    hint: float | None = None
     levels = refinement_levels(scenario.num_nodes)
     for level in levels:
         lineages = (basins(current.starts, current.chosen.objective) if level == levels[0] else []) or [
@@ -109,8 +111,10 @@ def refine(
                 raise
             current = search(target, progress, deadline, starts)
         if shift and level == levels[0]:
-            current = seat_off_search(current, target, progress, deadline)
+            hint = coarse.seat_off_hints.get(current.chosen.start)
+            current = seat_off_search(current, target, progress, deadline, hint)
         history += current.starts
     current.starts = history
+    current.seat_off_hint_pct = hint
     current.coarse_objectives = {r.name: r.objective for r in coarse.starts}
     return current

@@ -284,6 +284,9 @@ class Strategy(_Frozen):
     """how the coarse grid was started: atlas, cold, cold_after_atlas, neighbour, cold_after_neighbour or dense"""
     atlas_neighbours: list[AtlasNeighbour]
     """the atlas points tried"""
+    seat_off_hint_pct: float | None = None
+    """where the seat-off line search began, % of the movement: the seat-off that the atlas point of the chosen
+    lineage reached on its own scenario (stored in the atlas); null: it began at the refined optimum's own"""
 
 
 class Stage(_Frozen):

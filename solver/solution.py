@@ -29,15 +29,14 @@ from __future__ import annotations
 import importlib.metadata
 import json
 from dataclasses import dataclass
-from functools import cache
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from solver.body import FLOOR_FRICTION, GRAVITY_M_S2, JOINTS, LINKS, SEAT_FRICTION, body_for
-from solver.conditions import EXTENSOR_SIGN, absolute, assist_shares, profile_at_nodes
-from solver.dynamics import LAYOUT, continuous_functions
+from solver.conditions import EXTENSOR_SIGN, absolute, assist_shares, point_functions, profile_at_nodes
+from solver.dynamics import LAYOUT
 from solver.ipopt import ipopt_settings, ipopt_version
 from solver.limits import person_torque_limits
 from solver.problem import VariableViews
@@ -95,15 +94,10 @@ def package_version() -> str:
         return "unknown"
 
 
-@cache
-def _functions() -> dict[str, ca.Function]:
-    return continuous_functions()
-
-
 def seat_off_finder(scenario: Scenario, p: np.ndarray):  # type: ignore[no-untyped-def]
     """w -> seat-off in % of the movement on this scenario's grid (the first node after the start whose applied
     seat force is below SEAT_OFF_SHARE_OF_BW), from the midpoint seat forces as in Solution."""
-    f = _functions()
+    f = point_functions()
     n = scenario.num_nodes
     h = scenario.duration_s / n
     p = np.asarray(p, dtype=float).copy()
@@ -111,11 +105,13 @@ def seat_off_finder(scenario: Scenario, p: np.ndarray):  # type: ignore[no-untyp
     views = VariableViews(n)
     weight = body_for(scenario).weight_N
 
+    # one call over all intervals: the line search asks this of every probe (100 calls took 8 ms)
+    seat_force = f["seat_force"].map(n)
+
     def find(w: np.ndarray) -> float | None:
         r, _ = views.split(w)
         q = absolute(r)
-        mids = [f["seat_force"](0.5 * (q[k] + q[k + 1]), (q[k + 1] - q[k]) / h, p) for k in range(n)]
-        fy = np.array([float(m[1]) for m in mids])
+        fy = np.asarray(seat_force((0.5 * (q[1:] + q[:-1])).T, (np.diff(q, axis=0) / h).T, p))[1]
         # at the nodes as Solution.seat: inner nodes the mean of their intervals', the standing end at rest (off)
         node = np.concatenate([[np.inf], 0.5 * (fy[1:] + fy[:-1]), [0.0]])
         k = seat_off_node(node, weight)
@@ -163,7 +159,7 @@ class Solution:
 
     # --- derived trajectories
     def _derive(self) -> None:
-        f = _functions()
+        f = point_functions()
         h, q = self.step_s, self.link_angle_rad
         v = np.zeros_like(q)
         v[1:-1] = (q[2:] - q[:-2]) / (2 * h)  # the end velocities are zero (discrete Legendre conditions)
@@ -505,6 +501,7 @@ class Solution:
                 # (SOLVER_SETTINGS["atlas"] names the atlas), "cold_after_atlas" when none carried over
                 path=self.raw.path,
                 atlas_neighbours=[AtlasNeighbour(**a) for a in self.raw.atlas_neighbours],
+                seat_off_hint_pct=self.raw.seat_off_hint_pct,
             ),
             stages=list(all_stages),
             package_version=package_version(),

@@ -23,6 +23,7 @@ from solver.guess import STARTS, start_named
 from solver.ipopt import Prepared, ProgressFn, prepare_grid
 from solver.refine import duals_on, primal_on, refine, refinement_levels
 from solver.scenario import Scenario
+from solver.solution import seat_off_finder
 from solver.strategy import RawSolution, Seeds, StartRun, search
 from solver.time_limit import DEFAULT_TIME_LIMIT_S
 from solver.version import SOLVER_SETTINGS
@@ -210,19 +211,41 @@ def _from_atlas(
         return None, tried
     n, seeds = scenario.num_nodes, Seeds({}, {}, budget=SEED_MAX_ITER)
     n_atlas = int(shipped.meta["coarse_nodes"])
+    hints: dict[str, float] = {}
     for rank, (_, entry) in enumerate(near, 1):
         run = StartRun("atlas", [], entry.w, entry.objective, True, entry.lam_x, entry.lam_g, n_atlas)
         name = f"atlas{rank}"
         seeds.w[name] = primal_on(run.w, n_atlas, n)
         seeds.duals[name] = duals_on(run, n_atlas, n)
+        if entry.seat_off_pct is not None:
+            hints[name] = entry.seat_off_pct
     try:
         out = search(scenario, progress, deadline, seeds=seeds, activity="starting")
     except SolveFailed as exc:
         if exc.kind == "timed_out":
             raise
         return None, tried
-    out.path, out.atlas_neighbours = "atlas", tried
+    out.path, out.atlas_neighbours, out.seat_off_hints = "atlas", tried, hints
     return out, tried
+
+
+def seat_off_of_atlas_point(scenario: Scenario, run: StartRun) -> float | None:
+    """s_off of an atlas point (solver/atlas.py): the seat-off, % of the movement, that the line search reaches
+    on the compare grid from this coarse optimum alone (refined, walked without a hint); None when it does not
+    carry over. What the atlas stores beside the optimum, so that an online solve begins its walk there."""
+    compare = scenario.with_changes(num_nodes=int(SOLVER_SETTINGS["compare_nodes"]))  # type: ignore[call-overload]
+    assert run.lam_x is not None and run.lam_g is not None
+    seed = WarmSeed(
+        run.num_nodes, list(map(float, run.w)), list(map(float, run.lam_x)), list(map(float, run.lam_g))
+    )
+    try:
+        raw = solve_raw(compare, seed=seed)
+    except SolveFailed:
+        return None
+    if raw.path != NEIGHBOUR_START:
+        return None
+    finder = seat_off_finder(compare, raw.conditions.params(raw.chosen.stages[-1].contact_width_m))
+    return finder(raw.chosen.w)
 
 
 def _monotone(progress: ProgressFn) -> ProgressFn:

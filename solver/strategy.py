@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from solver.conditions import COST_SCALE, Conditions, conditions_for
+from solver.conditions import COST_SCALE, Conditions, shared_conditions
 from solver.exceptions import SolveFailed
 from solver.guess import STARTS, Start, guess
 from solver.ipopt import Prepared, ProgressFn, prepare_grid
@@ -89,6 +89,10 @@ class RawSolution:
     # over), "neighbour" / "cold_after_neighbour" (a given seed), "dense" (the atlas builder's search)
     path: str = "cold"
     atlas_neighbours: list[dict[str, float]] = field(default_factory=list)  # the atlas points tried: index, d
+    # per start seeded from an atlas point ("atlas1"), the seat-off (% of the movement) that point's own line
+    # search reached: where the seat-off line search of its lineage begins (solver/shift.py)
+    seat_off_hints: dict[str, float] = field(default_factory=dict)
+    seat_off_hint_pct: float | None = None  # the hint the line search of the chosen lineage began at
 
     @property
     def objective_spread(self) -> float:
@@ -145,7 +149,7 @@ class Search:
         self.lbg, self.ubg = self.prepared.problem.constraint_bounds(scenario.balanced)
         # a seeded search starts at the last contact width: its points are optima already
         self.widths = CONTACT_WIDTHS_M[-1:] if seeds else CONTACT_WIDTHS_M
-        self.conds = [conditions_for(scenario, eps) for eps in self.widths]
+        self.conds = [shared_conditions(scenario, eps) for eps in self.widths]
         self.t_start = time.perf_counter()
         self.iterations = 0
         self.stage_total = len(names) * len(self.widths)

@@ -59,6 +59,9 @@ def test_the_shipped_atlas_is_the_one_the_settings_name_and_matches_the_model_an
     names = {sc.canonical_json() for sc in shipped.scenarios}
     assert Scenario(duration_s=1.3).canonical_json() in names
     assert shipped.w.shape[1] == 12 * (COARSE_NODES + 1)
+    # every point carries the seat-off its own line search reached, inside the range that search may visit
+    lo, hi = SOLVER_SETTINGS["seat_off_search"]["range"]
+    assert np.all((shipped.seat_off_pct >= 100 * lo) & (shipped.seat_off_pct <= 100 * hi))
     assert REPO.joinpath("solver", "data", "atlas.npz").stat().st_size < 8e6
 
 
@@ -107,3 +110,28 @@ def test_a_solve_starts_from_the_atlas_and_falls_back_to_the_cold_scan(monkeypat
     assert cold.raw.chosen.start.startswith("hold")
     assert cold.raw.chosen.objective <= sol.raw.chosen.objective * 1.03
     json.dumps(cold.to_dict(), allow_nan=False)
+
+
+@pytest.mark.slow
+@needs_atlas
+def test_an_atlas_solve_begins_its_seat_off_walk_at_the_points_own_seat_off(monkeypatch):
+    from solver import refine
+    from solver.api import solve
+
+    sc = Scenario()  # a preset: its own atlas point is the nearest
+    hinted = solve(sc)
+    entry = atlas.shipped().nearest(sc, 1)[0][1]
+    strategy = hinted.to_dict()["solver"]["strategy"]
+    assert strategy["path"] == "atlas"
+    assert strategy["seat_off_hint_pct"] == entry.seat_off_pct
+    assert hinted.to_dict()["phases"]["seat_off"]["pct"] == pytest.approx(entry.seat_off_pct)
+    # the same walk without the hint: it reaches the same optimum, by more probes
+    plain_search = refine.seat_off_search
+    monkeypatch.setattr(refine, "seat_off_search", lambda cur, sc_, pr, dl, hint=None: plain_search(cur, sc_, pr, dl))
+    plain = solve(sc)
+
+    def probes(sol):
+        return sum("/so" in run.name for run in sol.raw.starts)
+
+    assert hinted.raw.chosen.objective == pytest.approx(plain.raw.chosen.objective, rel=1e-6)
+    assert probes(hinted) < probes(plain)

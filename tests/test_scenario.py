@@ -63,7 +63,7 @@ def test_model_version_enters_the_id(monkeypatch):
 # The default scenario's id at MODEL_VERSION 2.0.0 with the atlas, seat-off search and long-rise settings
 # (model_variant and shank_angle_deg in the canonical form): an optional field such as assist_profile must not move
 # any existing scenario's cache key.
-DEFAULT_ID = "4b1c602a1eec60c2caaad046b088c3c33e0d70d66ac034ac85d77a3d5f4877d7"
+DEFAULT_ID = "4e07070c59b36a2e284da19ba2c837c5cd015ee5b383a375d7b2d6575f21defd"
 KNEE_PROFILE = {"knee": {"points": [[0, 0], [20, 40], [60, 40], [100, 0]], "limit_Nm": 30}}
 
 
