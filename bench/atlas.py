@@ -1,8 +1,10 @@
 """The atlas path against the cold strategy and the dense search, side by side in one run:
-python -m bench.atlas [--random N] [--seed S] [--repeats R]
+python -m bench.atlas [--random N] [--one-field M] [--seed S] [--repeats R]
 
-For the 9 distinct paper scenarios of the physical variant, the same on the paper variant, and N random valid
-scenarios (bench/optimality.py's generator, fixed seed), at 100 nodes in one warm process: the service's solve
+For the 9 distinct paper scenarios of the physical variant, the same on the paper variant, N random valid
+scenarios (bench/optimality.py's generator, fixed seed) and M one-field changes of the default (a random axis
+of solver.atlas.AXES at a random value of its range, either variant, bodies within the atlas' body-mass index:
+what a form user or a one-field study asks), at 100 nodes in one warm process: the service's solve
 (the atlas path, solver.api.solve), the cold strategy (six starts, `starts=` the scan's own) and the dense search
 (`dense=True`, what the atlas stores). Prints per scenario the time, IPOPT iterations, J and path, then the
 median, p95 and max time of the atlas path, how often its J is more than 0.1 % above the dense search's (target:
@@ -20,7 +22,10 @@ import sys
 import time
 from typing import Any
 
+import numpy as np
+
 from bench.optimality import paper_scenarios, random_scenarios
+from solver import atlas
 from solver.api import solve
 from solver.exceptions import SolveFailed
 from solver.guess import STARTS
@@ -62,6 +67,22 @@ def row(fields: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def one_field_scenarios(count: int, seed: int) -> list[dict[str, Any]]:
+    rng = np.random.default_rng(seed)
+    out: list[dict[str, Any]] = []
+    while len(out) < count:
+        axis = atlas.AXES[int(rng.integers(len(atlas.AXES)))]
+        fields: dict[str, Any] = {axis.field: round(axis.from_unit(float(rng.uniform())), 3)}
+        if axis.field in ("body_mass_kg", "body_height_m"):
+            fields.setdefault("body_mass_kg", 70.0)
+            fields.setdefault("body_height_m", 1.75)
+            if not 15 <= fields["body_mass_kg"] / fields["body_height_m"] ** 2 <= 45:
+                continue
+        fields["model_variant"] = "paper" if rng.random() < 0.25 else "physical"
+        out.append(fields)
+    return out
+
+
 def percentile(values: list[float], q: float) -> float:
     s = sorted(values)
     return s[min(len(s) - 1, round(q * (len(s) - 1)))]
@@ -83,6 +104,7 @@ def default_figures(repeats: int) -> tuple[float, float, float]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--random", type=int, default=50)
+    ap.add_argument("--one-field", type=int, default=0)
     ap.add_argument("--seed", type=int, default=15)
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
@@ -90,6 +112,7 @@ def main() -> int:
     paper = paper_scenarios()
     sets = [("paper", p) for p in paper] + [("paper-variant", dict(p, model_variant="paper")) for p in paper]
     sets += [("random", f) for f in random_scenarios(args.random, args.seed)]
+    sets += [("one-field", f) for f in one_field_scenarios(args.one_field, args.seed)]
     rows = []
     print("| set | scenario | path | atlas s | cold s | atlas its | cold its | J atlas | J dense | atlas - dense |")
     print("|---|---|---|---|---|---|---|---|---|---|")
@@ -106,11 +129,14 @@ def main() -> int:
     above = [r for r in solved if r["J_atlas"] > r["J_dense"] * (1 + WORSE_BY)]
     below = [r for r in solved if r["J_atlas"] < r["J_dense"] * (1 - WORSE_BY)]
     t_rand = [r["t_atlas"] for r in rand] or [float("nan")]
-    t_paper = [r["t_atlas"] for r in solved if r["set"] != "random"] or [float("nan")]
+    t_paper = [r["t_atlas"] for r in solved if r["set"].startswith("paper")] or [float("nan")]
+    t_one = [r["t_atlas"] for r in solved if r["set"] == "one-field"] or [float("nan")]
     print(f"\n{len(solved)} of {len(rows)} solved by both; paths: "
           + ", ".join(f"{p} {sum(r['path'] == p for r in rows)}" for p in sorted({r['path'] for r in rows})))
     print(f"random ({len(rand)}): median {statistics.median(t_rand):.3f} s, p95 {percentile(t_rand, 0.95):.3f} s, "
           f"max {max(t_rand):.3f} s; paper scenarios (both variants): max {max(t_paper):.3f} s")
+    print(f"one-field changes ({len(t_one) if args.one_field else 0}): median {statistics.median(t_one):.3f} s, "
+          f"p95 {percentile(t_one, 0.95):.3f} s, max {max(t_one):.3f} s")
     print(f"J more than 0.1 % above the dense search: {len(above)} of {len(solved)}; more than 0.1 % below: "
           f"{len(below)}")
     ta, tc = sum(r["t_atlas"] for r in solved), sum(r["t_cold"] for r in solved)

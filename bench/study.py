@@ -2,7 +2,7 @@
 starts, side by side in one run:
 
     python bench/study.py                  # three 20-point studies at 100 nodes, 2 workers (about 3 min)
-    python bench/study.py --workers 1 --repeats 1
+    python bench/study.py --workers 1 --repeats 1 --only "duration_s x20"
 
 Each study is posted on an emptied Redis (nothing cached: every point is solved), and its time runs from the POST
 to the study's `finished`. The studies: the duration over its whole range (20 values, 0.8-4 s), a 4 x 5 grid of
@@ -73,12 +73,15 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--nodes", type=int, default=100)
     ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--only", choices=list(STUDIES), help="this study alone")
     args = ap.parse_args()
     with service(args.workers) as (base, redis_url), httpx.Client(base_url=base, timeout=30) as c:
         db = redis.Redis.from_url(redis_url)
         print(f"{args.nodes} nodes, {args.workers} worker(s), median of {args.repeats}; target <= {TARGET_S:g} s")
         print(f"{'study':<40}{'warm s':>8}{'iters':>7}{'indep. s':>10}{'iters':>7}{'x':>6}  paths (warm-started)")
         for name, sweep in STUDIES.items():
+            if args.only and name != args.only:
+                continue
             row = {}
             for warm in (True, False):
                 walls, study = [], {}

@@ -1,8 +1,11 @@
 """Build the atlas of best-known optima: python scripts/build_atlas.py [--points N] [--workers W] [--check K]
-[--hints]
+[--lines L] [--hints]
 
 Design, per model variant: a scrambled Sobol sequence (fixed seed) over solver.atlas.AXES, the paper's
-presets, and the range corners (each axis at its low and its high end, the other fields at their defaults). Each
+presets, the range corners (each axis at its low and its high end, the other fields at their defaults), and the
+lines through the default (each axis at every 1/L of its range, the other fields at their defaults: a scenario
+that changes one field of the default, as a form user or a one-field study does, then lies within the atlas
+radius of a point). Each
 point is solved at the compare grid by the dense search (solver.solve.solve_raw(dense=True)), and the coarse
 optimum of the lineage that won there is stored, with the seat-off its own line search reaches from that stored
 optimum (solver.solve.seat_off_of_atlas_point: where an online solve begins its walk). Points whose dense search
@@ -70,22 +73,44 @@ def preset_points(variant: str) -> list[Scenario]:
     return list(seen.values())
 
 
+def _one_axis(variant: str, field: str, value: float, bmi_filter: bool = True) -> Scenario | None:
+    """The default with one axis field changed (a body axis with the other at the de Leva reference's value);
+    None for a body outside BMI_RANGE when `bmi_filter` (the corners keep the ranges' own ends)."""
+    fields: dict[str, Any] = {field: value}
+    if field in ("body_mass_kg", "body_height_m"):
+        fields.setdefault("body_mass_kg", 70.0)
+        fields.setdefault("body_height_m", 1.75)
+        bmi = fields["body_mass_kg"] / fields["body_height_m"] ** 2
+        if bmi_filter and not BMI_RANGE[0] <= bmi <= BMI_RANGE[1]:
+            return None
+    return Scenario(model_variant=variant, **fields)
+
+
 def corner_points(variant: str) -> list[Scenario]:
-    out = []
-    for ax in atlas.AXES:
-        for value in ax.bounds:
-            fields: dict[str, Any] = {ax.field: value}
-            if ax.field in ("body_mass_kg", "body_height_m"):  # the other at the de Leva reference's value
-                fields.setdefault("body_mass_kg", 70.0)
-                fields.setdefault("body_height_m", 1.75)
-            out.append(Scenario(model_variant=variant, **fields))
-    return out
+    return [sc for ax in atlas.AXES for value in ax.bounds if (sc := _one_axis(variant, ax.field, value, False))]
 
 
-def design(points_per_variant: int) -> list[Scenario]:
-    out: dict[str, Scenario] = {}  # a corner that is a preset (the default's ends of a range) is solved once
+def line_points(variant: str, steps: int) -> list[Scenario]:
+    """Each axis at u = 1/steps ... (steps-1)/steps of its range (its ends are the corners), rounded to SIGNIFICANT
+    digits: at steps 16 the points lie 0.0625 apart, so every one-field change of the default is within 0.031 of
+    one, inside the online radius (SOLVER_SETTINGS["atlas_radius"], 0.05)."""
+    return [
+        sc
+        for ax in atlas.AXES
+        for j in range(1, steps)
+        if (sc := _one_axis(variant, ax.field, _round(ax.from_unit(j / steps))))
+    ]
+
+
+def design(points_per_variant: int, lines: int) -> list[Scenario]:
+    out: dict[str, Scenario] = {}  # a corner or a line point that is a preset (the default itself) is solved once
     for variant in MODEL_VARIANTS:
-        for sc in preset_points(variant) + corner_points(variant) + sobol_points(variant, points_per_variant):
+        for sc in (
+            preset_points(variant)
+            + corner_points(variant)
+            + (line_points(variant, lines) if lines > 1 else [])
+            + sobol_points(variant, points_per_variant)
+        ):
             out.setdefault(sc.canonical_json(), sc)
     return list(out.values())
 
@@ -126,8 +151,8 @@ def entry_run(entry: atlas.Entry) -> StartRun:
     return StartRun(entry.start, [], entry.w, entry.objective, True, entry.lam_x, entry.lam_g, COARSE_NODES)
 
 
-def build(points_per_variant: int, workers: int, path: Path) -> None:
-    scenarios = design(points_per_variant)
+def build(points_per_variant: int, lines: int, workers: int, path: Path) -> None:
+    scenarios = design(points_per_variant, lines)
     t0 = time.perf_counter()
     entries: list[tuple[Scenario, StartRun]] = []
     seat_off: list[float | None] = []
@@ -144,22 +169,22 @@ def build(points_per_variant: int, workers: int, path: Path) -> None:
             if i % 20 == 0:
                 print(f"{i + 1}/{len(scenarios)} points, {failed} without a rise, last {dt:.1f} s", flush=True)
     wall = time.perf_counter() - t0
-    atlas.save(path, _meta(points_per_variant, len(entries), failed), entries, seat_off)
+    atlas.save(path, _meta(points_per_variant, lines, len(entries), failed), entries, seat_off)
     size = path.stat().st_size
     print(f"atlas: {len(entries)} points ({failed} design points without a rise) in {wall:.0f} s on {workers} "
           f"workers; {size / 1e6:.2f} MB; version {atlas.file_version(path)}")
     print(f'set SOLVER_SETTINGS["atlas"] = "{atlas.file_version(path)}" in solver/version.py')
 
 
-def _meta(points_per_variant: int, points: int, failed: int) -> dict[str, Any]:
+def _meta(points_per_variant: int, lines: int, points: int, failed: int) -> dict[str, Any]:
     return {
         "format": FORMAT_VERSION,
         "model_version": MODEL_VERSION,
         "coarse_nodes": COARSE_NODES,
         "problem_key": source_key(COARSE_NODES),
         "dense_holds_pct": list(atlas.DENSE_HOLDS_PCT),
-        "design": {"sobol_seed": SOBOL_SEED, "points_per_variant": points_per_variant, "bmi_range": BMI_RANGE,
-                   "significant_digits": SIGNIFICANT},
+        "design": {"sobol_seed": SOBOL_SEED, "points_per_variant": points_per_variant, "lines": lines,
+                   "bmi_range": BMI_RANGE, "significant_digits": SIGNIFICANT},
         "axes": [{"field": ax.field, "log": ax.log, "range": list(ax.bounds)} for ax in atlas.AXES],
         "points": points,
         "without_rise": failed,
@@ -175,7 +200,8 @@ def hints(workers: int, path: Path) -> None:
     with Pool(workers) as pool:
         seat_off = pool.map(_seat_off_of, [(sc.canonical_json(), run) for sc, run in entries])
     design_meta = old.meta["design"]
-    meta = _meta(int(design_meta["points_per_variant"]), len(entries), int(old.meta["without_rise"]))
+    meta = _meta(int(design_meta["points_per_variant"]), int(design_meta.get("lines", 0)), len(entries),
+                 int(old.meta["without_rise"]))
     meta["design"] = design_meta
     atlas.save(path, meta, entries, seat_off)
     print(f"atlas: seat-offs of {len(entries)} points ({sum(s is None for s in seat_off)} without) in "
@@ -206,7 +232,10 @@ def check(count: int, path: Path) -> int:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--points", type=int, default=256, help="Sobol points per model variant (default 256)")
+    # the defaults are the shipped atlas' design
+    ap.add_argument("--points", type=int, default=32, help="Sobol points per model variant (default 32)")
+    ap.add_argument("--lines", type=int, default=16,
+                    help="points per axis line through the default: every 1/L of the range (default 16; 0: none)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--output", type=Path, default=atlas.ATLAS_PATH)
     ap.add_argument("--check", type=int, default=0, help="re-solve this many stored points instead of building")
@@ -218,7 +247,7 @@ def main() -> int:
     if args.hints:
         hints(args.workers, args.output)
         return 0
-    build(args.points, args.workers, args.output)
+    build(args.points, args.lines, args.workers, args.output)
     return 0
 
 

@@ -206,6 +206,10 @@ def _from_atlas(
     within SEED_MAX_ITER), and the points tried; None when there is none or none of them converges."""
     shipped = atlas.shipped()
     near = shipped.nearest(scenario, ATLAS_NEIGHBOURS, ATLAS_RADIUS) if shipped is not None else []
+    if near and near[0][0] == 0.0:
+        # an atlas point's own scenario: its stored optimum is the dense search's answer to this very scenario,
+        # and a second seed (a line point nearby) only cost a refinement to reach the same J (docs/decisions.md)
+        near = near[:1]
     tried = [{"index": e.index, "distance": round(d, 6)} for d, e in near]
     if shipped is None or not near:
         return None, tried

@@ -26,7 +26,7 @@ SOLVER_SETTINGS: dict[str, object] = {
     # the atlas of best-known optima (solver/atlas.py): the version of the file that ships (its sha256, 12 hex
     # digits; None: no atlas, every solve scans cold), how many of its nearest points start a solve, and how near
     # (in unit coordinates) a point must be to be used: farther ones led to worse basins (docs/decisions.md)
-    "atlas": "4da1f96b6f2a",
+    "atlas": "48ade7013d8c",
     "atlas_neighbours": 2,
     "atlas_radius": 0.05,
     "torque_rate_weight_s2": 0.01,

@@ -66,6 +66,26 @@ def test_the_shipped_atlas_is_the_one_the_settings_name_and_matches_the_model_an
 
 
 @needs_atlas
+@pytest.mark.parametrize("variant", ["physical", "paper"])
+def test_a_one_field_change_of_the_default_lies_within_the_radius_of_an_atlas_point(variant):
+    """The lines through the default (scripts/build_atlas.py --lines): a form user's or a one-field study's
+    scenario starts from the atlas, anywhere along each axis (bodies within the sampled body-mass index)."""
+    shipped = atlas.shipped()
+    assert shipped is not None
+    radius = SOLVER_SETTINGS["atlas_radius"]
+    for axis in atlas.AXES:
+        for u in np.linspace(0.0, 1.0, 41):
+            fields = {axis.field: round(axis.from_unit(float(u)), 6)}
+            if axis.field in ("body_mass_kg", "body_height_m"):
+                fields.setdefault("body_mass_kg", 70.0)
+                fields.setdefault("body_height_m", 1.75)
+                if not 15 <= fields["body_mass_kg"] / fields["body_height_m"] ** 2 <= 45:
+                    continue
+            sc = Scenario(model_variant=variant, **fields)
+            assert shipped.nearest(sc, 1, radius), f"{fields}: no atlas point within {radius}"
+
+
+@needs_atlas
 def test_the_nearest_points_are_of_the_same_variant_and_sorted_by_distance():
     shipped = atlas.shipped()
     assert shipped is not None

@@ -100,11 +100,21 @@ def _iterations(study: dict, field: str, client: httpx.Client) -> dict[float, in
     return out
 
 
+def _path(study: dict, i: int, client: httpx.Client) -> str:
+    """How point i's coarse grid was started (strategy.path)."""
+    res = client.get(f"/api/v1/solves/{study['points'][i]['solve_id']}").json()["result"]
+    return res["solver"]["strategy"]["path"]
+
+
 @pytest.fixture(scope="module")
 def duration_studies(study_api) -> dict[bool, dict]:
-    """The same 3-point duration sweep without and with warm starts, both finished. Durations between the paper's
-    (farther from every atlas point than its radius), so that the independent solves scan cold."""
-    body = {"base": {"num_nodes": STUDY_NODES}, "sweep": [{"field": "duration_s", "values": [1.55, 2.05, 2.55]}]}
+    """The same 3-point duration sweep without and with warm starts, both finished. Two fields off the default
+    (a knee weight of 2 and durations between the paper's) put every point farther from every atlas point than its
+    radius, the atlas' lines through the default included, so that the independent solves scan cold."""
+    body = {
+        "base": {"num_nodes": STUDY_NODES, "knee_effort_weight": 2.0},
+        "sweep": [{"field": "duration_s", "values": [1.55, 2.05, 2.55]}],
+    }
     out = {}
     with study_api.client(timeout=60) as c:
         for warm in (False, True):
@@ -144,6 +154,8 @@ def test_warm_starts_cut_iterations_against_the_same_study_without_them(duration
     cold_it = _iterations(cold, "duration_s", sclient)
     print("IPOPT iterations per duration, warm-started:", warm_it, "independent:", cold_it)
     seeded = [1.55, 2.55]
+    paths = {_path(cold, i, sclient) for i in range(3)}
+    assert paths == {"cold"}, paths  # what the warm starts are compared with: the scan
     # all iterations count, an abandoned warm start's too; measured 33 against about 1000
     assert sum(warm_it[d] for d in seeded) < 0.5 * sum(cold_it[d] for d in seeded), (warm_it, cold_it)
 
@@ -169,7 +181,9 @@ def test_a_point_whose_seed_left_no_optimum_gets_the_full_strategy(study_redis, 
         "reason": "the seed solve has no stored optimum",
     }
     strategy = body["result"]["solver"]["strategy"]
-    assert strategy["chosen"]["start"] in STARTS and strategy["chosen_start"].split("@")[0] in STARTS
+    # the full strategy: the atlas (a 2.0 s rise lies on its duration line) or the scan, not the seed
+    assert strategy["path"] in ("atlas", "cold", "cold_after_atlas"), strategy["path"]
+    assert strategy["chosen"]["start"] in STARTS or strategy["chosen"]["start"].startswith("atlas")
 
 
 def test_unknown_study_is_404_and_invalid_studies_are_422(sclient: httpx.Client):
