@@ -53,3 +53,16 @@ def service(
             if worker is not None:
                 stop_worker(worker, timeout_s=30)
             redis.stop()
+
+
+def run_study(c: httpx.Client, body: dict, poll_s: float = 0.05) -> tuple[float, dict]:
+    """POST a study and poll it until it is finished or failed: (seconds from the POST, the study's last state)."""
+    t0 = time.perf_counter()
+    r = c.post("/api/v1/studies", json=body)
+    assert r.status_code in (200, 202), r.text
+    sid = r.json()["id"]
+    while True:
+        study = c.get(f"/api/v1/studies/{sid}").json()
+        if study["status"] in ("finished", "failed"):
+            return time.perf_counter() - t0, study
+        time.sleep(poll_s)

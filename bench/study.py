@@ -19,7 +19,6 @@ import collections
 import os
 import statistics
 import sys
-import time
 from typing import Any
 
 import httpx
@@ -30,7 +29,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != os.path.join(ROOT, "bench")]
 sys.path.insert(0, ROOT)
 
-from bench.stack import service  # noqa: E402
+from bench.stack import run_study, service  # noqa: E402
 
 TARGET_S = 10.0
 STUDIES: dict[str, list[dict[str, Any]]] = {
@@ -41,18 +40,6 @@ STUDIES: dict[str, list[dict[str, Any]]] = {
     ],
     "seat_height_pct x20": [{"field": "seat_height_pct", "start": 65.0, "stop": 140.0, "num": 20}],
 }
-
-
-def run_study(c: httpx.Client, body: dict[str, Any]) -> tuple[float, dict[str, Any]]:
-    t0 = time.perf_counter()
-    r = c.post("/api/v1/studies", json=body)
-    assert r.status_code in (200, 202), r.text
-    sid = r.json()["id"]
-    while True:
-        study = c.get(f"/api/v1/studies/{sid}").json()
-        if study["status"] in ("finished", "failed"):
-            return time.perf_counter() - t0, study
-        time.sleep(0.02)
 
 
 def figures(c: httpx.Client, study: dict[str, Any]) -> tuple[int, collections.Counter[str], int]:
@@ -87,14 +74,16 @@ def main() -> None:
                 walls, study = [], {}
                 for _ in range(args.repeats):
                     db.flushdb()  # nothing cached: every point is solved
-                    wall, study = run_study(c, {"base": {"num_nodes": args.nodes}, "sweep": sweep, "warm_start": warm})
+                    body = {"base": {"num_nodes": args.nodes}, "sweep": sweep, "warm_start": warm}
+                    wall, study = run_study(c, body, poll_s=0.02)
                     walls.append(wall)
                 iterations, paths, failed = figures(c, study)
                 row[warm] = (statistics.median(walls), iterations, paths, failed, len(study["points"]))
             (w_s, w_it, w_paths, w_failed, count), (i_s, i_it, _, i_failed, _) = row[True], row[False]
             shown = ", ".join(f"{p} {k}" for p, k in sorted(w_paths.items()))
             fails = f"; failed points {w_failed} / {i_failed}" if w_failed or i_failed else ""
-            print(f"{name + f' ({count})':<40}{w_s:>8.2f}{w_it:>7}{i_s:>10.2f}{i_it:>7}{i_s / w_s:>6.2f}  {shown}{fails}")
+            head = f"{name} ({count})"
+            print(f"{head:<40}{w_s:>8.2f}{w_it:>7}{i_s:>10.2f}{i_it:>7}{i_s / w_s:>6.2f}  {shown}{fails}")
 
 
 if __name__ == "__main__":

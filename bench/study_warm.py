@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import time
 
 import httpx
 import redis
@@ -26,7 +25,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:] = [p for p in sys.path if os.path.abspath(p or ".") != os.path.join(ROOT, "bench")]
 sys.path.insert(0, ROOT)
 
-from bench.stack import service  # noqa: E402
+from bench.stack import run_study, service  # noqa: E402
 
 SWEEPS = {
     "duration_s": [1.0, 1.3, 1.8, 2.3, 3.0],
@@ -40,18 +39,6 @@ MORE_SWEEPS = {
     "body_height_m": [1.5, 1.6, 1.7, 1.8, 1.9],
     "assist_knee_pct": [0.0, 15.0, 30.0, 45.0, 60.0],
 }
-
-
-def run_study(c: httpx.Client, body: dict) -> tuple[float, dict]:
-    t0 = time.perf_counter()
-    r = c.post("/api/v1/studies", json=body)
-    assert r.status_code in (200, 202), r.text
-    sid = r.json()["id"]
-    while True:
-        study = c.get(f"/api/v1/studies/{sid}").json()
-        if study["status"] in ("finished", "failed"):
-            return time.perf_counter() - t0, study
-        time.sleep(0.05)
 
 
 def results(c: httpx.Client, study: dict, field: str) -> dict[float, dict]:
