@@ -40,3 +40,12 @@ def test_help_runs_and_lists_every_flag(command: list[str]) -> None:
             assert "--" + name.replace("_", "-") in run.stdout
         # the unit with its percent sign is printed as written, once per percent field
         assert "65 to 140 % of knee height" in " ".join(run.stdout.split())
+
+
+def test_the_summary_counts_each_coarse_run_once_and_says_start_or_starts():
+    from worker.cli import _coarse_runs, _count
+
+    # a long rise: hold35 on the 30- and on the 50-node grid, each refined, one probe of the line search
+    runs = ["hold35", "hold45", "hold35", "hold35@100", "hold45@100", "hold35@100/so42"]
+    assert _coarse_runs(runs) == 3
+    assert _count(1, "start") == "1 start" and _count(12, "start") == "12 starts"

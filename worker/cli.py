@@ -84,6 +84,16 @@ def _balance_line(result: Result) -> str:
     )
 
 
+def _coarse_runs(runs: list[str]) -> int:
+    """The coarse grids' runs among a strategy's runs ('name'; refinements and probes are 'name@N...'): a long
+    rise's six starts on each of its two coarse grids are twelve."""
+    return sum("@" not in run for run in runs)
+
+
+def _count(k: int, noun: str) -> str:
+    return f"{k} {noun}" + ("" if k == 1 else "s")
+
+
 def _summary(result: Result) -> str:
     peaks, solver, strategy = result.peaks, result.solver, result.solver.strategy
     lines = [
@@ -109,7 +119,7 @@ def _summary(result: Result) -> str:
         f"end of extension {pct(ph.end_of_extension)}",
         _balance_line(result),
         f"solver {solver.status}: {solver.iterations} iterations over "
-        f"{len({b.start for b in strategy.basins})} starts and their refinements, chosen "
+        f"{_count(_coarse_runs(strategy.starts), 'start')} and the refinements, chosen "
         f"{strategy.chosen.start} on {strategy.chosen.num_nodes} nodes, "
         f"objective {solver.objective:.1f}, spread {100 * strategy.objective_spread:.1f} %, "
         f"{solver.wall_time_s:.2f} s",
