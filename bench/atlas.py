@@ -72,12 +72,10 @@ def one_field_scenarios(count: int, seed: int) -> list[dict[str, Any]]:
     out: list[dict[str, Any]] = []
     while len(out) < count:
         axis = atlas.AXES[int(rng.integers(len(atlas.AXES)))]
-        fields: dict[str, Any] = {axis.field: round(axis.from_unit(float(rng.uniform())), 3)}
-        if axis.field in ("body_mass_kg", "body_height_m"):
-            fields.setdefault("body_mass_kg", 70.0)
-            fields.setdefault("body_height_m", 1.75)
-            if not 15 <= fields["body_mass_kg"] / fields["body_height_m"] ** 2 <= 45:
-                continue
+        one = atlas.one_axis_fields(axis.field, round(axis.from_unit(float(rng.uniform())), 3))
+        if one is None:
+            continue
+        fields: dict[str, Any] = dict(one)
         fields["model_variant"] = "paper" if rng.random() < 0.25 else "physical"
         out.append(fields)
     return out

@@ -40,9 +40,7 @@ from solver.version import MODEL_VERSION, SOLVER_SETTINGS  # noqa: E402
 
 FORMAT_VERSION = 2  # 2: each point's seat-off (seat_off_pct) is stored
 SOBOL_SEED = 20261217
-# Bodies outside this body-mass index are not sampled (a 200 kg, 1.2 m person is in the valid ranges but no
-# design point is spent on them; their solves start from the nearest point like any other).
-BMI_RANGE = (15.0, 45.0)
+BMI_RANGE = atlas.BMI_RANGE
 SIGNIFICANT = 4  # sampled values are rounded to this many significant digits: readable, reproducible scenarios
 
 
@@ -74,16 +72,8 @@ def preset_points(variant: str) -> list[Scenario]:
 
 
 def _one_axis(variant: str, field: str, value: float, bmi_filter: bool = True) -> Scenario | None:
-    """The default with one axis field changed (a body axis with the other at the de Leva reference's value);
-    None for a body outside BMI_RANGE when `bmi_filter` (the corners keep the ranges' own ends)."""
-    fields: dict[str, Any] = {field: value}
-    if field in ("body_mass_kg", "body_height_m"):
-        fields.setdefault("body_mass_kg", 70.0)
-        fields.setdefault("body_height_m", 1.75)
-        bmi = fields["body_mass_kg"] / fields["body_height_m"] ** 2
-        if bmi_filter and not BMI_RANGE[0] <= bmi <= BMI_RANGE[1]:
-            return None
-    return Scenario(model_variant=variant, **fields)
+    fields = atlas.one_axis_fields(field, value, bmi_filter)
+    return None if fields is None else Scenario(model_variant=variant, **fields)
 
 
 def corner_points(variant: str) -> list[Scenario]:

@@ -76,6 +76,26 @@ AXES: tuple[Axis, ...] = (
 )
 
 
+# The atlas' design samples bodies within this body-mass index, kg/m^2 (a 200 kg, 1.2 m person is in the valid
+# ranges but no design point is spent on them; their solves start from the nearest point like any other).
+BMI_RANGE = (15.0, 45.0)
+# A body axis changed alone keeps the other at the de Leva reference's value: mass kg, height m.
+REFERENCE_BODY = (70.0, 1.75)
+
+
+def one_axis_fields(field: str, value: float, bmi_filter: bool = True) -> dict[str, float] | None:
+    """The scenario fields of the default with one axis changed (a body axis with the other at REFERENCE_BODY);
+    None for a body outside BMI_RANGE when `bmi_filter`. What the atlas' corners and lines are made of."""
+    fields = {field: value}
+    if field in ("body_mass_kg", "body_height_m"):
+        fields.setdefault("body_mass_kg", REFERENCE_BODY[0])
+        fields.setdefault("body_height_m", REFERENCE_BODY[1])
+        bmi = fields["body_mass_kg"] / fields["body_height_m"] ** 2
+        if bmi_filter and not BMI_RANGE[0] <= bmi <= BMI_RANGE[1]:
+            return None
+    return fields
+
+
 def field_values(scenario: Scenario) -> dict[str, float]:
     """The axis fields' values, the paper's subject standing in for a null body and the variant's own shank
     angle for a null one."""

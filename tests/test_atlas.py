@@ -75,12 +75,9 @@ def test_a_one_field_change_of_the_default_lies_within_the_radius_of_an_atlas_po
     radius = SOLVER_SETTINGS["atlas_radius"]
     for axis in atlas.AXES:
         for u in np.linspace(0.0, 1.0, 41):
-            fields = {axis.field: round(axis.from_unit(float(u)), 6)}
-            if axis.field in ("body_mass_kg", "body_height_m"):
-                fields.setdefault("body_mass_kg", 70.0)
-                fields.setdefault("body_height_m", 1.75)
-                if not 15 <= fields["body_mass_kg"] / fields["body_height_m"] ** 2 <= 45:
-                    continue
+            fields = atlas.one_axis_fields(axis.field, round(axis.from_unit(float(u)), 6))
+            if fields is None:
+                continue
             sc = Scenario(model_variant=variant, **fields)
             assert shipped.nearest(sc, 1, radius), f"{fields}: no atlas point within {radius}"
 
