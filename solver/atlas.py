@@ -132,6 +132,7 @@ class Atlas:
     scenarios: list[Scenario]
     coords: np.ndarray  # (P, len(AXES))
     variants: np.ndarray  # (P,) variant names
+    bodies: np.ndarray  # (P,) body models (Scenario.body_model)
     w: np.ndarray
     lam_x: np.ndarray
     lam_g: np.ndarray
@@ -152,9 +153,12 @@ class Atlas:
         )
 
     def nearest(self, scenario: Scenario, k: int, radius: float = math.inf) -> list[tuple[float, Entry]]:
-        """The k nearest points of the scenario's own variant within `radius`, (distance, entry), nearest first;
-        ties by index."""
-        same = np.flatnonzero(self.variants == scenario.model_variant)
+        """The k nearest points of the scenario's own variant and body model within `radius`, (distance, entry),
+        nearest first; ties by index. The body model splits like the variant: the paper's Table 1 body and a de
+        Leva body of the same mass and height are different bodies, and a seed carried across them failed."""
+        same = np.flatnonzero(
+            (self.variants == scenario.model_variant) & (self.bodies == scenario.body_model)
+        )
         if same.size == 0:
             return []
         d = np.linalg.norm(self.coords[same] - coordinates(scenario), axis=1)
@@ -197,6 +201,7 @@ def read(path: Path) -> Atlas:
             scenarios,
             np.array([coordinates(sc) for sc in scenarios]).reshape(len(scenarios), len(AXES)),
             np.array([sc.model_variant for sc in scenarios]),
+            np.array([sc.body_model for sc in scenarios]),
             data["w"][keep],
             data["lam_x"][keep],
             data["lam_g"][keep],

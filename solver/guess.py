@@ -75,3 +75,19 @@ def guess(cond: Conditions, start: Start, eps: float) -> np.ndarray:
     )
     u[0], u[-1] = cond.u_start, cond.u_end
     return VariableViews(n).join(anatomical(q), u)
+
+
+# The seat-off share a transferred optimum is taken to rise at when its own is unknown.
+TRANSFER_HOLD_SHARE = 0.35
+
+
+def transfer(
+    w: np.ndarray, source: Conditions, target: Conditions, hold_share: float, eps: float
+) -> np.ndarray:
+    """An optimum of the source scenario moved to the target one (same grid): the difference of the two
+    scenarios' guesses with the same seat-off added to it. The boundary poses and torques then match the
+    target's, and the inner nodes move with them, in proportion to the rise; a seed left as it was must first
+    repair its fixed ends, which took IPOPT 108 iterations where the moved seed took 19 (docs/decisions.md)."""
+    start = Start("transfer", hold_share, 45.0)
+    # the difference first: a point moved to its own scenario stays exactly itself
+    return np.asarray(w) + (guess(target, start, eps) - guess(source, start, eps))

@@ -83,6 +83,7 @@ def refine(
     deadline: float,
     starts: list[str] | None,
     shift: bool = True,
+    second_chance: bool = True,
 ) -> RawSolution:
     """The coarse answer carried grid by grid to the scenario's own node count.
 
@@ -92,7 +93,8 @@ def refine(
     refining at all. Competing basins get an iteration budget: one that needs more has left its basin. When no
     basin carries over, that grid is searched afresh. With `shift`, the first finer grid's answer then walks
     the seat-off ripple downhill there (solver/shift.py) before it goes on, beginning at the seat-off hint of the
-    chosen lineage's atlas point when it has one."""
+    chosen lineage's atlas point when it has one. With `second_chance`, basins left out on the first finer grid
+    are refined too when the refinement rose above them (`_second_chance`)."""
     history = list(coarse.starts)
     current = coarse
     hint: float | None = None
@@ -110,6 +112,8 @@ def refine(
             if exc.kind == "timed_out":
                 raise
             current = search(target, progress, deadline, starts)
+        if second_chance and level == levels[0]:
+            current = _second_chance(coarse, lineages, current, target, progress, deadline)
         if shift and level == levels[0]:
             hint = coarse.seat_off_hints.get(current.chosen.start)
             current = seat_off_search(current, target, progress, deadline, hint)
@@ -118,3 +122,36 @@ def refine(
     current.seat_off_hint_pct = hint
     current.coarse_objectives = {r.name: r.objective for r in coarse.starts}
     return current
+
+
+def _second_chance(
+    coarse: RawSolution,
+    refined: list[StartRun],
+    current: RawSolution,
+    target: Scenario,
+    progress: ProgressFn | None,
+    deadline: float,
+) -> RawSolution:
+    """The coarse basins left out as too high, refined as well when their coarse J lies within the tolerance of
+    the refined best's: a refinement can rise above a basin that was left out (seen on a far atlas start: coarse
+    J 30713 refined to 38996, while a basin left out at 35123 refined to 33582). The lower answer is kept, with
+    every run of both; when none of them carries over, the first answer stands."""
+    names = {run.name for run in refined}
+    rest = [run for run in basins(coarse.starts, current.chosen.objective) if run.name not in names]
+    if not rest:
+        return current
+    try:
+        other = search(
+            target,
+            progress,
+            deadline,
+            seeds=seeds_on(rest, coarse.problem.num_intervals, target.num_nodes),
+            activity="refining",
+        )
+    except SolveFailed as exc:
+        if exc.kind == "timed_out":
+            raise
+        return current
+    best = other if other.chosen.objective < current.chosen.objective else current
+    best.starts = current.starts + other.starts
+    return best

@@ -281,7 +281,9 @@ class Strategy(_Frozen):
     """relative spread of the coarse grid's converged objectives"""
     basins: list[Basin]
     path: str
-    """how the coarse grid was started: atlas, cold, cold_after_atlas, neighbour, cold_after_neighbour or dense"""
+    """how the coarse grid was started: atlas (the nearest atlas points), atlas_far (the nearest points beyond
+    the atlas radius, and a walk from the nearest), cold, cold_after_atlas, neighbour, cold_after_neighbour or
+    dense"""
     atlas_neighbours: list[AtlasNeighbour]
     """the atlas points tried"""
     seat_off_hint_pct: float | None = None

@@ -474,7 +474,7 @@ class Solution:
 
     def solver_facts(self) -> SolverFacts:
         chosen = self.raw.chosen
-        all_stages = [st for run in self.raw.starts for st in run.stages]
+        all_stages = [st for run in [*self.raw.walk, *self.raw.starts] for st in run.stages]
         iterations = sum(st.iterations for st in all_stages)  # the whole solve: every stage of every start
         return SolverFacts(
             status=chosen.stages[-1].status,
@@ -498,7 +498,8 @@ class Solution:
                 objective_spread=self.raw.objective_spread,
                 basins=self.basins(),
                 # how the coarse grid was started (solver/solve.py): "atlas" from the nearest atlas points
-                # (SOLVER_SETTINGS["atlas"] names the atlas), "cold_after_atlas" when none carried over
+                # (SOLVER_SETTINGS["atlas"] names the atlas), "atlas_far" from farther ones and a walk,
+                # "cold_after_atlas" when none carried over
                 path=self.raw.path,
                 atlas_neighbours=[AtlasNeighbour(**a) for a in self.raw.atlas_neighbours],
                 seat_off_hint_pct=self.raw.seat_off_hint_pct,

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from solver import atlas
+from solver import atlas, walk
 from solver.exceptions import SolveFailed
 from solver.guess import STARTS, start_named
 from solver.ipopt import Prepared, ProgressFn, prepare_grid
@@ -52,6 +52,8 @@ SEED_MAX_ITER = 60
 # The atlas path: this many nearest atlas points start the coarse search (solver/atlas.py).
 ATLAS_NEIGHBOURS = int(SOLVER_SETTINGS["atlas_neighbours"])  # type: ignore[call-overload]
 ATLAS_RADIUS = float(SOLVER_SETTINGS["atlas_radius"])  # type: ignore[arg-type]
+# Beyond the radius, the walk from the nearest point takes strides of at most this length (solver/walk.py).
+ATLAS_STEP = float(SOLVER_SETTINGS["atlas_step"])  # type: ignore[arg-type]
 # The dense search: one start per hold of atlas.DENSE_HOLDS_PCT, cold (the atlas builder's search).
 DENSE_TABLE = {s.name: s for s in map(start_named, atlas.DENSE_HOLDS_PCT)}
 # The start a given seed (a neighbouring scenario's optimum) stands for, in the strategy's report.
@@ -146,13 +148,16 @@ def solve_raw(
         coarse = search(coarse_scenario, progress, deadline, starts, table=DENSE_TABLE if dense else STARTS)
         coarse.path = fallback
         coarse.atlas_neighbours = tried
-    # the dense search stays what the atlas was built with (its points store the refined J without the shift)
+    # the dense search stays what the atlas was built with (its points store the refined J without the shift or
+    # the second chance)
     current = (
-        coarse if n <= COARSE_NODES else refine(coarse, scenario, progress, deadline, starts, shift=not dense)
+        coarse
+        if n <= COARSE_NODES
+        else refine(coarse, scenario, progress, deadline, starts, shift=not dense, second_chance=not dense)
     )
     if _second_scan(scenario, coarse.path):
         current = _lower_of(current, _scan_on(LONG_COARSE_NODES, scenario, progress, deadline, starts))
-    current.path, current.atlas_neighbours = coarse.path, coarse.atlas_neighbours
+    current.path, current.atlas_neighbours, current.walk = coarse.path, coarse.atlas_neighbours, coarse.walk
     current.wall_s = time.perf_counter() - t_start
     return current
 
@@ -202,34 +207,54 @@ def _from_seed(
 def _from_atlas(
     scenario: Scenario, progress: ProgressFn | None, deadline: float
 ) -> tuple[RawSolution | None, list[dict[str, float]]]:
-    """The coarse search from the nearest atlas points within the radius (each a warm start with its multipliers,
-    within SEED_MAX_ITER), and the points tried; None when there is none or none of them converges."""
+    """The coarse search from the nearest atlas points (each optimum moved to the scenario, a warm start with its
+    multipliers within SEED_MAX_ITER), and the points tried; None when there is none or none of them converges.
+
+    Within ATLAS_RADIUS, the nearest points seed it ("atlas"). Farther, the nearest points whatever their
+    distance seed it, and so does the nearest one walked to the scenario through waypoints ATLAS_STEP apart
+    ("atlas_far"): on a random set, each of the two found the lower answer where the other did not."""
     shipped = atlas.shipped()
-    near = shipped.nearest(scenario, ATLAS_NEIGHBOURS, ATLAS_RADIUS) if shipped is not None else []
+    if shipped is None:
+        return None, []
+    near = shipped.nearest(scenario, ATLAS_NEIGHBOURS, ATLAS_RADIUS)
+    far = not near
+    if far:
+        near = shipped.nearest(scenario, ATLAS_NEIGHBOURS)
     if near and near[0][0] == 0.0:
         # an atlas point's own scenario: its stored optimum is the dense search's answer to this very scenario,
         # and a second seed (a line point nearby) only cost a refinement to reach the same J (docs/decisions.md)
         near = near[:1]
     tried = [{"index": e.index, "distance": round(d, 6)} for d, e in near]
-    if shipped is None or not near:
+    if not near:
         return None, tried
     n, seeds = scenario.num_nodes, Seeds({}, {}, budget=SEED_MAX_ITER)
     n_atlas = int(shipped.meta["coarse_nodes"])
     hints: dict[str, float] = {}
+    ways: list[StartRun] = []
     for rank, (_, entry) in enumerate(near, 1):
-        run = StartRun("atlas", [], entry.w, entry.objective, True, entry.lam_x, entry.lam_g, n_atlas)
-        name = f"atlas{rank}"
-        seeds.w[name] = primal_on(run.w, n_atlas, n)
-        seeds.duals[name] = duals_on(run, n_atlas, n)
-        if entry.seat_off_pct is not None:
-            hints[name] = entry.seat_off_pct
+        own, source = walk.at_entry(entry, n_atlas, n)
+        names = [f"atlas{rank}"]
+        moved = [walk.moved(own, source, scenario)]
+        if far and rank == 1:
+            walked = walk.walk(
+                own, source, scenario, ATLAS_STEP, SEED_MAX_ITER, f"atlas{rank}_path", progress, deadline
+            )
+            if walked is not None:
+                names.append(f"atlas{rank}_path")
+                moved.append(walked[0])
+                ways += walked[1]
+        for name, seed in zip(names, moved, strict=True):
+            seeds.w[name], seeds.duals[name] = seed.w, (seed.lam_x, seed.lam_g)
+            if entry.seat_off_pct is not None:
+                hints[name] = entry.seat_off_pct
     try:
         out = search(scenario, progress, deadline, seeds=seeds, activity="starting")
     except SolveFailed as exc:
         if exc.kind == "timed_out":
             raise
         return None, tried
-    out.path, out.atlas_neighbours, out.seat_off_hints = "atlas", tried, hints
+    out.path = "atlas_far" if far else "atlas"
+    out.atlas_neighbours, out.seat_off_hints, out.walk = tried, hints, ways
     return out, tried
 
 

@@ -85,7 +85,8 @@ class RawSolution:
     wall_s: float = 0.0
     compiled: bool = False
     coarse_objectives: dict[str, float] = field(default_factory=dict)
-    # how the coarse grid was started: "atlas", "cold" (the scan), "cold_after_atlas" (no atlas point carried
+    # how the coarse grid was started: "atlas", "atlas_far" (farther points, and a walk from the nearest),
+    # "cold" (the scan), "cold_after_atlas" (no atlas point carried
     # over), "neighbour" / "cold_after_neighbour" (a given seed), "dense" (the atlas builder's search)
     path: str = "cold"
     atlas_neighbours: list[dict[str, float]] = field(default_factory=list)  # the atlas points tried: index, d
@@ -93,6 +94,9 @@ class RawSolution:
     # search reached: where the seat-off line search of its lineage begins (solver/shift.py)
     seat_off_hints: dict[str, float] = field(default_factory=dict)
     seat_off_hint_pct: float | None = None  # the hint the line search of the chosen lineage began at
+    # the runs at the waypoints of a walk from a far atlas point (solver/walk.py): other scenarios' optima, so
+    # never among `starts`, whose basins are refined; counted in the solve's iterations
+    walk: list[StartRun] = field(default_factory=list)
 
     @property
     def objective_spread(self) -> float:

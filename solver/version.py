@@ -29,5 +29,9 @@ SOLVER_SETTINGS: dict[str, object] = {
     "atlas": "48ade7013d8c",
     "atlas_neighbours": 2,
     "atlas_radius": 0.05,
+    # beyond the radius: the nearest points' optima moved to the scenario, and a walk from the nearest one in
+    # strides of at most this length (solver/walk.py)
+    "atlas_step": 0.15,
+    "atlas_seed": "moved to the scenario by the difference of the two scenarios' guesses (solver/guess.py)",
     "torque_rate_weight_s2": 0.01,
 }

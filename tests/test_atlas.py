@@ -116,10 +116,16 @@ def test_a_solve_starts_from_the_atlas_and_falls_back_to_the_cold_scan(monkeypat
     assert 1 <= len(strategy["atlas_neighbours"]) <= SOLVER_SETTINGS["atlas_neighbours"]
     assert all(n["distance"] <= SOLVER_SETTINGS["atlas_radius"] for n in strategy["atlas_neighbours"])
     assert sol.to_dict()["solver"]["settings"]["atlas"] == atlas.file_version()
-    # far from every atlas point: the cold scan, with no atlas point tried
+    # far from every atlas point: the nearest points moved to it, and a walk from the nearest one through
+    # waypoints, whose runs count in the solve's stages but are not among its starts
     far = solve(Scenario(duration_s=2.9, seat_height_pct=75, trunk_flexion_deg=12, num_nodes=30))
-    assert far.to_dict()["solver"]["strategy"]["path"] == "cold"
-    assert far.to_dict()["solver"]["strategy"]["atlas_neighbours"] == []
+    strategy = far.to_dict()["solver"]["strategy"]
+    assert strategy["path"] == "atlas_far"
+    assert all(n["distance"] > SOLVER_SETTINGS["atlas_radius"] for n in strategy["atlas_neighbours"])
+    assert "atlas1_path" in strategy["starts"] and far.raw.walk
+    assert not {run.name for run in far.raw.walk} & set(strategy["starts"])
+    walked = {st["start"] for st in far.to_dict()["solver"]["stages"]}
+    assert {run.name for run in far.raw.walk} <= walked
     # with no iteration to spare, no atlas point carries over: the cold scan answers, and says so
     monkeypatch.setattr(solve_module, "SEED_MAX_ITER", 1)
     cold = solve(near)

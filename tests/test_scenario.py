@@ -63,7 +63,7 @@ def test_model_version_enters_the_id(monkeypatch):
 # The default scenario's id at MODEL_VERSION 2.0.0 with the atlas, seat-off search and long-rise settings
 # (model_variant and shank_angle_deg in the canonical form): an optional field such as assist_profile must not move
 # any existing scenario's cache key.
-DEFAULT_ID = "da56a513a322e5dca5aa0e59c6b93fab333a15ef6074c0a1d43484427f304d19"
+DEFAULT_ID = "ef0c859e60bd349eb1fe43556fa4b991878af814e01ef5b04db1e8d4eb2142ae"
 KNEE_PROFILE = {"knee": {"points": [[0, 0], [20, 40], [60, 40], [100, 0]], "limit_Nm": 30}}
 
 

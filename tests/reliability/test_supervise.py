@@ -24,7 +24,11 @@ from worker.serve import free_port
 
 pytestmark = pytest.mark.slow
 # ~8 s at 400 nodes: long enough to act in the middle of it (the NLP is compiled once per machine, ~20 s)
-LONG = {"num_nodes": 400, "duration_s": 2.55}
+# A solve that runs for seconds, so that a signal lands in its middle: one that no atlas point carries over to
+# (cold_after_atlas, 6.5 s idle). A 2.55 s rise at 400 nodes was used until it came to lie on the atlas' duration
+# line and finished within the one-second grace.
+LONG = {"num_nodes": 100, "duration_s": 2.26, "seat_height_pct": 80.1, "knee_effort_weight": 2.17,
+        "trunk_flexion_deg": 11.5, "shank_angle_deg": -7.1, "body_mass_kg": 73.2, "body_height_m": 1.949}
 
 
 def _children(pid: int) -> dict[int, str]:

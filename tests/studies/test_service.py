@@ -155,9 +155,10 @@ def test_warm_starts_cut_iterations_against_the_same_study_without_them(duration
     print("IPOPT iterations per duration, warm-started:", warm_it, "independent:", cold_it)
     seeded = [1.55, 2.55]
     paths = {_path(cold, i, sclient) for i in range(3)}
-    assert paths == {"cold"}, paths  # what the warm starts are compared with: the scan
-    # all iterations count, an abandoned warm start's too; measured 33 against about 1000
-    assert sum(warm_it[d] for d in seeded) < 0.5 * sum(cold_it[d] for d in seeded), (warm_it, cold_it)
+    assert paths == {"atlas_far"}, paths  # what the warm starts are compared with: the far atlas start
+    # all iterations count, an abandoned warm start's too. Measured 96 against 129 since independent points start
+    # from the far atlas points (solver/walk.py); 33 against about 1000 when they scanned cold
+    assert sum(warm_it[d] for d in seeded) < sum(cold_it[d] for d in seeded), (warm_it, cold_it)
 
 
 def test_a_point_whose_seed_left_no_optimum_gets_the_full_strategy(study_redis, sclient: httpx.Client):
@@ -182,7 +183,7 @@ def test_a_point_whose_seed_left_no_optimum_gets_the_full_strategy(study_redis, 
     }
     strategy = body["result"]["solver"]["strategy"]
     # the full strategy: the atlas (a 2.0 s rise lies on its duration line) or the scan, not the seed
-    assert strategy["path"] in ("atlas", "cold", "cold_after_atlas"), strategy["path"]
+    assert strategy["path"] in ("atlas", "atlas_far", "cold", "cold_after_atlas"), strategy["path"]
     assert strategy["chosen"]["start"] in STARTS or strategy["chosen"]["start"].startswith("atlas")
 
 
