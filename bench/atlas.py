@@ -45,7 +45,8 @@ def timed(fn: Any) -> tuple[float, Any]:
 
 
 def iterations(raw: Any) -> int:
-    return sum(run.iterations for run in raw.starts)
+    """Every IPOPT iteration of the solve: its starts' and, from a far atlas point, its walk's."""
+    return sum(run.iterations for run in [*raw.walk, *raw.starts])
 
 
 def row(fields: dict[str, Any]) -> dict[str, Any]:

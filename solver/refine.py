@@ -10,6 +10,8 @@ interpolated and scaled by the step ratio through the named constraint views), a
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from solver.body import N_LINKS
@@ -18,7 +20,7 @@ from solver.ipopt import ProgressFn, prepare_grid
 from solver.problem import N_VARS_PER_NODE, ROWS_PER_NODE, ConstraintViews, VariableViews
 from solver.scenario import Scenario
 from solver.shift import seat_off_search
-from solver.strategy import RawSolution, Seeds, StartRun, basins, search
+from solver.strategy import LINEAGE_TOLERANCE, RawSolution, Seeds, StartRun, basins, search
 from solver.version import SOLVER_SETTINGS
 
 # The grid on which the refined coarse basins are compared.
@@ -116,7 +118,12 @@ def refine(
             current = _second_chance(coarse, lineages, current, target, progress, deadline)
         if shift and level == levels[0]:
             hint = coarse.seat_off_hints.get(current.chosen.start)
+            rival = _hinted_rival(coarse, current, level)
             current = seat_off_search(current, target, progress, deadline, hint)
+            if rival is not None:
+                current = _lower_walk(
+                    current, rival, coarse.seat_off_hints[rival.chosen.start], target, progress, deadline
+                )
         history += current.starts
     current.starts = history
     current.seat_off_hint_pct = hint
@@ -154,4 +161,43 @@ def _second_chance(
         return current
     best = other if other.chosen.objective < current.chosen.objective else current
     best.starts = current.starts + other.starts
+    return best
+
+
+def _hinted_rival(coarse: RawSolution, current: RawSolution, level: int) -> RawSolution | None:
+    """When the chosen lineage has no seat-off hint (a scan's start beside far atlas seeds), the lowest refined
+    lineage that has one and lies within the basin tolerance, as a solution of its own: its walk begins at its
+    hint. Seen on a far scenario: the scan's lineage won the refinement by 0.9 % and its walk found nothing
+    lower, while the atlas lineage's walk from its hint ended 1 % below it (docs/decisions.md)."""
+    if current.chosen.start in coarse.seat_off_hints:
+        return None
+    bar = current.chosen.objective * (1 + LINEAGE_TOLERANCE)
+    hinted = [
+        run
+        for run in current.starts
+        if run.success
+        and run.num_nodes == level
+        and run.start in coarse.seat_off_hints
+        and run.objective <= bar
+    ]
+    if not hinted:
+        return None
+    best = min(hinted, key=lambda run: run.objective)
+    return replace(current, chosen=best, w=best.w, starts=list(current.starts))
+
+
+def _lower_walk(
+    first: RawSolution,
+    rival: RawSolution,
+    hint: float,
+    target: Scenario,
+    progress: ProgressFn | None,
+    deadline: float,
+) -> RawSolution:
+    """The rival lineage walked from its hint; the lower of the two walks' ends, with the probes of both."""
+    before = len(rival.starts)
+    walked = seat_off_search(rival, target, progress, deadline, hint)
+    probes = walked.starts[before:]
+    best = walked if walked.chosen.objective < first.chosen.objective else first
+    best.starts = first.starts + probes
     return best

@@ -52,8 +52,12 @@ SEED_MAX_ITER = 60
 # The atlas path: this many nearest atlas points start the coarse search (solver/atlas.py).
 ATLAS_NEIGHBOURS = int(SOLVER_SETTINGS["atlas_neighbours"])  # type: ignore[call-overload]
 ATLAS_RADIUS = float(SOLVER_SETTINGS["atlas_radius"])  # type: ignore[arg-type]
-# Beyond the radius, the walk from the nearest point takes strides of at most this length (solver/walk.py).
-ATLAS_STEP = float(SOLVER_SETTINGS["atlas_step"])  # type: ignore[arg-type]
+# Beyond the radius: the walk from the nearest ATLAS_WALKS points takes strides of at most ATLAS_STEP
+# (solver/walk.py), and the cold scan joins the far seeds when FAR_WITH_SCAN.
+_FAR: dict[str, Any] = SOLVER_SETTINGS["atlas_far"]  # type: ignore[assignment]
+ATLAS_STEP = float(_FAR["step"])
+ATLAS_WALKS = int(_FAR["walks"])
+FAR_WITH_SCAN = bool(_FAR["with_scan"])
 # The dense search: one start per hold of atlas.DENSE_HOLDS_PCT, cold (the atlas builder's search).
 DENSE_TABLE = {s.name: s for s in map(start_named, atlas.DENSE_HOLDS_PCT)}
 # The start a given seed (a neighbouring scenario's optimum) stands for, in the strategy's report.
@@ -144,6 +148,8 @@ def solve_raw(
         fallback = "cold_after_atlas" if tried else "cold"
     else:
         fallback = "dense" if dense else "cold"
+    if coarse is not None and coarse.path == "atlas_far" and FAR_WITH_SCAN:
+        coarse = _joined(coarse, coarse_scenario, progress, deadline)
     if coarse is None:
         coarse = search(coarse_scenario, progress, deadline, starts, table=DENSE_TABLE if dense else STARTS)
         coarse.path = fallback
@@ -184,6 +190,29 @@ def _lower_of(first: RawSolution, second: RawSolution | None) -> RawSolution:
     return best
 
 
+def _joined(
+    far: RawSolution, scenario: Scenario, progress: ProgressFn | None, deadline: float
+) -> RawSolution:
+    """A far atlas start joined by the cold scan on the same grid: the lower chosen, every run of both, so that
+    the refinement compares the basins of both (the far seeds alone missed the scan's basin on 7 of 50 random
+    scenarios, by up to 8.6 %; the scan alone missed theirs on others, by up to 18 %)."""
+    try:
+        scan = search(scenario, progress, deadline)
+    except SolveFailed as exc:
+        if exc.kind == "timed_out":
+            raise
+        return far
+    best = scan if scan.chosen.objective < far.chosen.objective else far
+    best.starts = far.starts + scan.starts
+    best.path, best.atlas_neighbours, best.seat_off_hints, best.walk = (
+        far.path,
+        far.atlas_neighbours,
+        far.seat_off_hints,
+        far.walk,
+    )
+    return best
+
+
 def _from_seed(
     scenario: Scenario, seed: WarmSeed, progress: ProgressFn | None, deadline: float
 ) -> RawSolution | None:
@@ -211,8 +240,9 @@ def _from_atlas(
     multipliers within SEED_MAX_ITER), and the points tried; None when there is none or none of them converges.
 
     Within ATLAS_RADIUS, the nearest points seed it ("atlas"). Farther, the nearest points whatever their
-    distance seed it, and so does the nearest one walked to the scenario through waypoints ATLAS_STEP apart
-    ("atlas_far"): on a random set, each of the two found the lower answer where the other did not."""
+    distance seed it, and so do the nearest ATLAS_WALKS of them walked to the scenario through waypoints
+    ATLAS_STEP apart ("atlas_far"; the cold scan then joins them, `_joined`): on a random set, each of the two
+    kinds of seed found the lower answer where the other did not."""
     shipped = atlas.shipped()
     if shipped is None:
         return None, []
@@ -235,7 +265,7 @@ def _from_atlas(
         own, source = walk.at_entry(entry, n_atlas, n)
         names = [f"atlas{rank}"]
         moved = [walk.moved(own, source, scenario)]
-        if far and rank == 1:
+        if far and rank <= ATLAS_WALKS:
             walked = walk.walk(
                 own, source, scenario, ATLAS_STEP, SEED_MAX_ITER, f"atlas{rank}_path", progress, deadline
             )

@@ -29,9 +29,9 @@ SOLVER_SETTINGS: dict[str, object] = {
     "atlas": "48ade7013d8c",
     "atlas_neighbours": 2,
     "atlas_radius": 0.05,
-    # beyond the radius: the nearest points' optima moved to the scenario, and a walk from the nearest one in
-    # strides of at most this length (solver/walk.py)
-    "atlas_step": 0.15,
+    # beyond the radius: the nearest points' optima moved to the scenario, a walk from the nearest `walks` of them
+    # in strides of at most `step` (solver/walk.py), joined by the cold scan when `with_scan` (docs/decisions.md)
+    "atlas_far": {"step": 0.15, "walks": 1, "with_scan": True},
     "atlas_seed": "moved to the scenario by the difference of the two scenarios' guesses (solver/guess.py)",
     "torque_rate_weight_s2": 0.01,
 }

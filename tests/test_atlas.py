@@ -158,3 +158,25 @@ def test_an_atlas_solve_begins_its_seat_off_walk_at_the_points_own_seat_off(monk
 
     assert hinted.raw.chosen.objective == pytest.approx(plain.raw.chosen.objective, rel=1e-6)
     assert probes(hinted) < probes(plain)
+
+
+# A random scenario (bench/optimality.py's seed 15, number 7), 0.51 from its nearest atlas points.
+FAR_RISE = {"duration_s": 2.12, "seat_height_pct": 130.3, "knee_effort_weight": 15.42, "trunk_flexion_deg": 10.6,
+            "shank_angle_deg": 19.0}
+
+
+@pytest.mark.slow
+@needs_atlas
+def test_a_far_scenario_refines_the_walked_basin_that_the_first_refinement_rose_above():
+    from solver.api import solve
+
+    sol = solve(Scenario(**FAR_RISE))
+    strategy = sol.to_dict()["solver"]["strategy"]
+    assert strategy["path"] == "atlas_far"
+    objectives = strategy["objectives"]
+    # on the coarse grid the direct seed looks best by more than the basin tolerance, so it alone is refined
+    assert objectives["atlas1_path"] > objectives["atlas1"] * (1 + SOLVER_SETTINGS["basin_tolerance"])
+    # its refinement rose above the walked basin's coarse J: that one is refined too, and it is the lower
+    assert objectives["atlas1@100"] > objectives["atlas1_path"]
+    assert objectives["atlas1_path@100"] < objectives["atlas1@100"]
+    assert strategy["chosen"]["start"] == "atlas1_path"

@@ -63,7 +63,7 @@ def test_model_version_enters_the_id(monkeypatch):
 # The default scenario's id at MODEL_VERSION 2.0.0 with the atlas, seat-off search and long-rise settings
 # (model_variant and shank_angle_deg in the canonical form): an optional field such as assist_profile must not move
 # any existing scenario's cache key.
-DEFAULT_ID = "ef0c859e60bd349eb1fe43556fa4b991878af814e01ef5b04db1e8d4eb2142ae"
+DEFAULT_ID = "968a5a375c21b6ca761b084c099cbba2d24fe2b0433670ec018ac069acf46c8a"
 KNEE_PROFILE = {"knee": {"points": [[0, 0], [20, 40], [60, 40], [100, 0]], "limit_Nm": 30}}
 
 
