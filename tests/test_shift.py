@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from solver.guess import start_named
+from solver.guess import STARTS, start_named
 from solver.scenario import Scenario
 from solver.shift import warp
 from solver.solution import Solution
@@ -75,10 +75,13 @@ LONG_HEAVY_RISE = dict(
 @pytest.mark.slow
 def test_a_long_rise_scans_a_second_grid_and_is_as_low_as_the_dense_search() -> None:
     sc = Scenario(**LONG_HEAVY_RISE)
-    raw = solve_raw(sc)
+    raw = solve_raw(sc)  # the service's: far atlas seeds joined by the scan on 30 nodes
+    cold = solve_raw(sc, starts=list(STARTS))  # the cold strategy: the scan on both coarse grids
     dense = solve_raw(sc, dense=True)
-    assert raw.chosen.objective <= dense.chosen.objective * (1 + 1e-3), (raw.chosen.objective, dense.chosen.objective)
-    assert {r.num_nodes for r in raw.starts} >= {30, 50, 100}  # both coarse grids were scanned
+    for answer in (raw, cold):
+        assert answer.chosen.objective <= dense.chosen.objective * (1 + 1e-3), (
+            answer.path, answer.chosen.objective, dense.chosen.objective)
+    assert {r.num_nodes for r in cold.starts} >= {30, 50, 100}  # both coarse grids were scanned
 
 
 @pytest.mark.slow

@@ -57,7 +57,7 @@ def test_waypoints_lie_between_the_scenarios_at_most_a_stride_apart():
     chain = [atlas.coordinates(s) for s in [source, *ways, target]]
     d = float(np.linalg.norm(chain[-1] - chain[0]))
     assert len(ways) == int(np.ceil(d / 0.15)) - 1 >= 2
-    strides = [float(np.linalg.norm(b - a)) for a, b in zip(chain, chain[1:])]
+    strides = [float(np.linalg.norm(b - a)) for a, b in zip(chain[:-1], chain[1:], strict=True)]
     assert max(strides) <= 0.15 + 1e-9 and sum(strides) == pytest.approx(d)
     # the target's other fields throughout, and the paper's body stays the paper's body
     assert all(w.label == "far" and w.num_nodes == N and w.body_model == "paper_table1" for w in ways)
