@@ -20,7 +20,16 @@ from solver.ipopt import ProgressFn, prepare_grid
 from solver.problem import N_VARS_PER_NODE, ROWS_PER_NODE, ConstraintViews, VariableViews
 from solver.scenario import Scenario
 from solver.shift import seat_off_search
-from solver.strategy import LINEAGE_TOLERANCE, RawSolution, Seeds, StartRun, basins, search
+from solver.strategy import (
+    LINEAGE_TOLERANCE,
+    RawSolution,
+    Seeds,
+    StartRun,
+    basins,
+    lower,
+    search,
+    search_or_none,
+)
 from solver.version import SOLVER_SETTINGS
 
 # The grid on which the refined coarse basins are compared.
@@ -147,21 +156,14 @@ def _second_chance(
     rest = [run for run in basins(coarse.starts, current.chosen.objective) if run.name not in names]
     if not rest:
         return current
-    try:
-        other = search(
-            target,
-            progress,
-            deadline,
-            seeds=seeds_on(rest, coarse.problem.num_intervals, target.num_nodes),
-            activity="refining",
-        )
-    except SolveFailed as exc:
-        if exc.kind == "timed_out":
-            raise
-        return current
-    best = other if other.chosen.objective < current.chosen.objective else current
-    best.starts = current.starts + other.starts
-    return best
+    other = search_or_none(
+        target,
+        progress,
+        deadline,
+        seeds=seeds_on(rest, coarse.problem.num_intervals, target.num_nodes),
+        activity="refining",
+    )
+    return current if other is None else lower(current, other)
 
 
 def _hinted_rival(coarse: RawSolution, current: RawSolution, level: int) -> RawSolution | None:

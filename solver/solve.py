@@ -24,7 +24,7 @@ from solver.ipopt import Prepared, ProgressFn, prepare_grid
 from solver.refine import duals_on, primal_on, refine, refinement_levels
 from solver.scenario import Scenario
 from solver.solution import seat_off_finder
-from solver.strategy import RawSolution, Seeds, StartRun, search
+from solver.strategy import RawSolution, Seeds, StartRun, lower, search, search_or_none
 from solver.time_limit import DEFAULT_TIME_LIMIT_S
 from solver.version import SOLVER_SETTINGS
 
@@ -196,14 +196,10 @@ def _joined(
     """A far atlas start joined by the cold scan on the same grid: the lower chosen, every run of both, so that
     the refinement compares the basins of both (the far seeds alone missed the scan's basin on 7 of 50 random
     scenarios, by up to 8.6 %; the scan alone missed theirs on others, by up to 18 %)."""
-    try:
-        scan = search(scenario, progress, deadline)
-    except SolveFailed as exc:
-        if exc.kind == "timed_out":
-            raise
+    scan = search_or_none(scenario, progress, deadline)
+    if scan is None:
         return far
-    best = scan if scan.chosen.objective < far.chosen.objective else far
-    best.starts = far.starts + scan.starts
+    best = lower(far, scan)
     best.path, best.atlas_neighbours, best.seat_off_hints, best.walk = (
         far.path,
         far.atlas_neighbours,
@@ -223,11 +219,8 @@ def _from_seed(
         {NEIGHBOUR_START: duals_on(run, seed.num_nodes, n)},
         budget=SEED_MAX_ITER,
     )
-    try:
-        out = search(scenario, progress, deadline, seeds=seeds)
-    except SolveFailed as exc:
-        if exc.kind == "timed_out":
-            raise
+    out = search_or_none(scenario, progress, deadline, seeds=seeds)
+    if out is None:
         return None
     out.path = NEIGHBOUR_START
     return out
@@ -277,11 +270,8 @@ def _from_atlas(
             seeds.w[name], seeds.duals[name] = seed.w, (seed.lam_x, seed.lam_g)
             if entry.seat_off_pct is not None:
                 hints[name] = entry.seat_off_pct
-    try:
-        out = search(scenario, progress, deadline, seeds=seeds, activity="starting")
-    except SolveFailed as exc:
-        if exc.kind == "timed_out":
-            raise
+    out = search_or_none(scenario, progress, deadline, seeds=seeds, activity="starting")
+    if out is None:
         return None, tried
     out.path = "atlas_far" if far else "atlas"
     out.atlas_neighbours, out.seat_off_hints, out.walk = tried, hints, ways

@@ -361,3 +361,22 @@ def search(
         time.perf_counter() - s.t_start,
         s.prepared.compiled,
     )
+
+
+def search_or_none(
+    scenario: Scenario, progress: ProgressFn | None, deadline: float, **kwargs: Any
+) -> RawSolution | None:
+    """`search`, or None when no start converges; the solve's time limit still raises (it ends the solve)."""
+    try:
+        return search(scenario, progress, deadline, **kwargs)
+    except SolveFailed as exc:
+        if exc.kind == "timed_out":
+            raise
+        return None
+
+
+def lower(first: RawSolution, second: RawSolution) -> RawSolution:
+    """The answer with the lower objective (the first on a tie), reporting every run of both."""
+    best = second if second.chosen.objective < first.chosen.objective else first
+    best.starts = first.starts + second.starts
+    return best

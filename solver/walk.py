@@ -20,12 +20,11 @@ from pydantic import ValidationError
 
 from solver import atlas
 from solver.conditions import shared_conditions
-from solver.exceptions import SolveFailed
 from solver.guess import TRANSFER_HOLD_SHARE, transfer
 from solver.ipopt import ProgressFn
 from solver.refine import duals_on, primal_on
 from solver.scenario import Scenario
-from solver.strategy import CONTACT_WIDTHS_M, Seeds, StartRun, search
+from solver.strategy import CONTACT_WIDTHS_M, Seeds, StartRun, search_or_none
 
 
 @dataclass
@@ -94,11 +93,8 @@ def walk(
         seed = moved(seed, at, way)
         label = f"{name}.{j}"
         seeds = Seeds({label: seed.w}, {label: (seed.lam_x, seed.lam_g)}, budget=budget)
-        try:
-            out = search(way, progress, deadline, seeds=seeds, activity="starting")
-        except SolveFailed as exc:
-            if exc.kind == "timed_out":
-                raise
+        out = search_or_none(way, progress, deadline, seeds=seeds, activity="starting")
+        if out is None:
             return None
         run = out.chosen
         assert run.lam_x is not None and run.lam_g is not None
