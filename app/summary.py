@@ -77,9 +77,6 @@ WORDING = {
 }
 LEG_JOINTS = ("ankle", "knee", "hip")
 DIRECTIONS = {"ankle": ("plantarflexor", "dorsiflexor")}
-AT_LIMIT_REL = (
-    2e-3  # a torque within 0.2 % (or 0.1 N m) of its limit sits at it (IPOPT keeps bounds to ~1e-8)
-)
 
 
 def _direction(joint: str, value: float) -> str:
@@ -151,32 +148,20 @@ def _knee_flexor_early(result: Result) -> str | None:
 
 
 def torque_at_limits(result: Result) -> list[dict[str, Any]]:
-    """Per joint and side, the nodes where the person's torque sits at its limit: share, seconds, first and last %."""
-    limits = result.torque_limits_Nm
-    if not limits:
-        return []
-    person = (result.assistance.person_torque_Nm if result.assistance else None) or result.torque_Nm
-    pct, t = result.time_pct, result.time_s
-    step = (t[-1] - t[0]) / max(1, len(t) - 1)
-    out = []
-    for joint, lim in limits.items():
-        for side, bound in (("extensor", lim.max_Nm), ("flexor", lim.min_Nm)):
-            tol = max(0.1, AT_LIMIT_REL * abs(bound))
-            at = [i for i, v in enumerate(person[joint]) if abs(v - bound) <= tol]
-            if at:
-                side_name = side if joint != "ankle" else DIRECTIONS["ankle"][side == "flexor"]
-                out.append(
-                    {
-                        "joint": joint,
-                        "side": side_name,
-                        "limit": abs(bound),
-                        "share": 100.0 * len(at) / len(pct),
-                        "seconds": len(at) * step,
-                        "start": pct[at[0]],
-                        "end": pct[at[-1]],
-                    }
-                )
-    return out
+    """Per joint and side, where the person's torque sits at its limit (`Result.torque_at_limits`), in the
+    wording's terms: the ankle's sides named plantarflexor and dorsiflexor."""
+    return [
+        {
+            "joint": h.joint,
+            "side": h.side if h.joint != "ankle" else DIRECTIONS["ankle"][h.side == "flexor"],
+            "limit": h.limit_Nm,
+            "share": h.share_pct,
+            "seconds": h.seconds,
+            "start": h.start_pct,
+            "end": h.end_pct,
+        }
+        for h in result.torque_at_limits()
+    ]
 
 
 def _limits(result: Result) -> list[str]:

@@ -351,6 +351,30 @@ class WarmStart(_Frozen):
     """why it was not used (null when it was, or not yet decided)"""
 
 
+# A torque within 0.2 % (or 0.1 N m) of its limit sits at it: IPOPT keeps bounds to about 1e-8, so a looser
+# band would call a torque near the limit "at" it, a tighter one would miss nodes that sit on it.
+AT_LIMIT_REL = 2e-3
+AT_LIMIT_ABS_NM = 0.1
+
+
+class TorqueAtLimit(_Frozen):
+    """Where a person's joint torque sits at one of its limits (read from the result, never stored)."""
+
+    joint: str
+    side: Literal["extensor", "flexor"]
+    """which limit: extensor (the largest positive torque) or flexor (ankle: plantarflexor or dorsiflexor)"""
+    limit_Nm: float
+    """the limit's magnitude, N m (both legs)"""
+    share_pct: float
+    """share of the time nodes at the limit, %"""
+    seconds: float
+    """those nodes times the time step, s"""
+    start_pct: float
+    """first node at the limit, % of the movement"""
+    end_pct: float
+    """last node at the limit, % of the movement"""
+
+
 class Result(_Frozen):
     """A finished solve."""
 
@@ -421,6 +445,31 @@ class Result(_Frozen):
         if iterations_total is not None:
             update["solver"] = self.solver.model_copy(update={"iterations_total": iterations_total})
         return self.model_copy(update=update)
+
+    def torque_at_limits(self) -> list[TorqueAtLimit]:
+        """Per joint and side, the nodes where the person's own torque (a device's share taken off) sits at its
+        limit; empty when none does or the result does not record its limits."""
+        person = (self.assistance.person_torque_Nm if self.assistance else None) or self.torque_Nm
+        pct, t = self.time_pct, self.time_s
+        step = (t[-1] - t[0]) / max(1, len(t) - 1)
+        out = []
+        for joint, lim in self.torque_limits_Nm.items():
+            for side, bound in (("extensor", lim.max_Nm), ("flexor", lim.min_Nm)):
+                tol = max(AT_LIMIT_ABS_NM, AT_LIMIT_REL * abs(bound))
+                at = [i for i, v in enumerate(person[joint]) if abs(v - bound) <= tol]
+                if at:
+                    out.append(
+                        TorqueAtLimit(
+                            joint=joint,
+                            side=side,
+                            limit_Nm=abs(bound),
+                            share_pct=100.0 * len(at) / len(pct),
+                            seconds=len(at) * step,
+                            start_pct=pct[at[0]],
+                            end_pct=pct[at[-1]],
+                        )
+                    )
+        return out
 
     def to_dict(self, *, label: bool = True) -> dict[str, Any]:
         """The JSON object: every field, in order; an assistance block leaves out what it does not have

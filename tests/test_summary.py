@@ -68,6 +68,20 @@ def test_a_torque_at_its_limit_is_named_with_its_share_of_the_movement():
     assert WORDING["no_limit"] in solve_summary(below)["sentences"]
 
 
+def test_sts_solve_names_the_same_torque_at_its_limit_as_the_plain_words():
+    from worker.cli import _limits_line
+
+    limits = {j: {"max_Nm": 400.0, "min_Nm": -400.0} for j in ("ankle", "knee", "hip", "lumbar", "thoracic", "neck")}
+    res = fake_result(n=21, torque_limits_Nm={**limits, "knee": {"max_Nm": 80.0, "min_Nm": -40.0}})
+    res = _with_knee(res, [min(80.0, v) for v in res.torque_Nm["knee"]])
+    (hit,) = torque_at_limits(res)  # one source: Result.torque_at_limits, read by the summary and the CLI
+    line = _limits_line(res)
+    assert line.startswith("at its limit: knee extensor 80 N m (both legs)"), line
+    assert f"for {hit['share']:.0f} % of the movement ({hit['start']:.0f}-{hit['end']:.0f} %)" in line
+    below = _with_knee(res, [0.9 * v for v in res.torque_Nm["knee"]])
+    assert _limits_line(below) == "no joint torque at its limit"
+
+
 def test_an_assisted_result_is_checked_on_the_persons_torque_and_names_the_reduction():
     limits = {j: {"max_Nm": 400.0, "min_Nm": -400.0} for j in ("ankle", "knee", "hip", "lumbar", "thoracic", "neck")}
     res = fake_result(torque_limits_Nm={**limits, "knee": {"max_Nm": 80.0, "min_Nm": -40.0}})

@@ -84,6 +84,18 @@ def _balance_line(result: Result) -> str:
     )
 
 
+def _limits_line(result: Result) -> str:
+    """Where the person's own torque sits at its limit (the joint cannot do more; the others make up for it)."""
+    hits = result.torque_at_limits()
+    if not hits:
+        return "no joint torque at its limit"
+    return "at its limit: " + "; ".join(
+        f"{h.joint} {h.side} {h.limit_Nm:.0f} N m (both legs) for {h.share_pct:.0f} % of the movement "
+        f"({h.start_pct:.0f}-{h.end_pct:.0f} %)"
+        for h in hits
+    )
+
+
 def _coarse_runs(runs: list[str]) -> int:
     """The coarse grids' runs among a strategy's runs ('name'; refinements and probes are 'name@N...'): a long
     rise's six starts on each of its two coarse grids are twelve."""
@@ -118,6 +130,7 @@ def _summary(result: Result) -> str:
         f"seat-off {pct(ph.seat_off)}, max dorsiflexion {pct(ph.max_dorsiflexion)}, "
         f"end of extension {pct(ph.end_of_extension)}",
         _balance_line(result),
+        _limits_line(result),
         f"solver {solver.status}: {solver.iterations} iterations over "
         f"{_count(_coarse_runs(strategy.starts), 'start')} and the refinements, chosen "
         f"{strategy.chosen.start} on {strategy.chosen.num_nodes} nodes, "
