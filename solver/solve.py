@@ -184,8 +184,7 @@ def _lower_of(first: RawSolution, second: RawSolution | None) -> RawSolution:
     """The lower of two answers (the first on a tie), reporting every run of both."""
     if second is None:
         return first
-    best = second if second.chosen.objective < first.chosen.objective else first
-    best.starts = first.starts + second.starts
+    best = lower(first, second)
     best.coarse_objectives = {**second.coarse_objectives, **first.coarse_objectives}
     return best
 
