@@ -351,8 +351,8 @@ class WarmStart(_Frozen):
     """why it was not used (null when it was, or not yet decided)"""
 
 
-# A torque within 0.2 % (or 0.1 N m) of its limit sits at it: IPOPT keeps bounds to about 1e-8, so a looser
-# band would call a torque near the limit "at" it, a tighter one would miss nodes that sit on it.
+# A torque within 0.2 % (or 0.1 N m) of its limit sits at it (IPOPT keeps bounds to about 1e-8; the band only
+# absorbs the rounding of the exported series).
 AT_LIMIT_REL = 2e-3
 AT_LIMIT_ABS_NM = 0.1
 
