@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 from app.literature import PEAK_EXTENSOR_PER_LEG, SEAT_OFF_PCT
-from solver.result import Result
+from solver.result import DIRECTION_NAMES, Result
 from solver.strength import STRENGTH_FIELDS, peak_extensor_Nm
 
 WORDING = {
@@ -76,7 +76,7 @@ WORDING = {
     "cmp_hardest": "The joint that works hardest differs: {which}.",
 }
 LEG_JOINTS = ("ankle", "knee", "hip")
-DIRECTIONS = {"ankle": ("plantarflexor", "dorsiflexor")}
+DIRECTIONS = DIRECTION_NAMES
 
 
 def _direction(joint: str, value: float) -> str:
@@ -149,11 +149,11 @@ def _knee_flexor_early(result: Result) -> str | None:
 
 def torque_at_limits(result: Result) -> list[dict[str, Any]]:
     """Per joint and side, where the person's torque sits at its limit (`Result.torque_at_limits`), in the
-    wording's terms: the ankle's sides named plantarflexor and dorsiflexor."""
+    wording's terms."""
     return [
         {
             "joint": h.joint,
-            "side": h.side if h.joint != "ankle" else DIRECTIONS["ankle"][h.side == "flexor"],
+            "side": h.side_name,
             "limit": h.limit_Nm,
             "share": h.share_pct,
             "seconds": h.seconds,

@@ -355,6 +355,8 @@ class WarmStart(_Frozen):
 # absorbs the rounding of the exported series).
 AT_LIMIT_REL = 2e-3
 AT_LIMIT_ABS_NM = 0.1
+# The anatomical names of a joint's (extensor, flexor) directions where they are not those words.
+DIRECTION_NAMES: dict[str, tuple[str, str]] = {"ankle": ("plantarflexor", "dorsiflexor")}
 
 
 class TorqueAtLimit(_Frozen):
@@ -373,6 +375,11 @@ class TorqueAtLimit(_Frozen):
     """first node at the limit, % of the movement"""
     end_pct: float
     """last node at the limit, % of the movement"""
+
+    @property
+    def side_name(self) -> str:
+        """The side as a clinician names it (ankle: plantarflexor or dorsiflexor)."""
+        return DIRECTION_NAMES.get(self.joint, ("extensor", "flexor"))[self.side == "flexor"]
 
 
 class Result(_Frozen):

@@ -265,8 +265,9 @@ class Solution:
             ang = self.joint_angle_rad[:, i] * RAD2DEG
             vel = self.joint_velocity_rad_s[:, i] * RAD2DEG
             joints[j] = JointPeaks(
-                max_extensor_torque_Nm=float(tq.max()),
-                max_flexor_torque_Nm=float(-tq.min()),
+                # a joint that never turns that way reports 0, not the smallest torque of the other sign
+                max_extensor_torque_Nm=max(0.0, float(tq.max())),
+                max_flexor_torque_Nm=max(0.0, float(-tq.min())),
                 peak_abs_torque_Nm=float(np.abs(tq).max()),
                 peak_abs_torque_Nm_per_kg=float(np.abs(tq).max() / mass),
                 peak_abs_velocity_deg_s=float(np.abs(vel).max()),

@@ -89,3 +89,28 @@ def test_the_cli_states_the_balance_verdict(tmp_path, variant, words):
     result = json.loads(out.read_text())
     assert ("within the foot" in line) == result["balance"]["cop_within_foot"]
     assert f"{result['balance']['min_vertical_grf_bw']:.2f} BW" in line
+
+
+def test_the_cli_names_the_torque_at_its_limit_as_the_written_result_has_it(tmp_path):
+    """`sts solve` with a knee at 35 % of a healthy adult's strength: its line agrees with the result it writes."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from solver.result import Result
+
+    out = tmp_path / "r.json"
+    cmd = [sys.executable, "-m", "worker.cli", "solve", "--num-nodes", "30", "--knee-strength-pct", "35", "-o", str(out)]
+    run = subprocess.run(
+        cmd, capture_output=True, text=True, cwd=Path(__file__).resolve().parent.parent, timeout=300
+    )
+    assert run.returncode == 0, run.stderr
+    (hit,) = Result.from_json(out.read_text()).torque_at_limits()
+    assert (hit.joint, hit.side) == ("knee", "extensor")
+    assert hit.limit_Nm == pytest.approx(0.35 * 400.0)
+    line = next(ln for ln in run.stdout.splitlines() if "at its limit" in ln)
+    assert line.startswith("at its limit: knee extensor 140 N m (both legs)"), line
+    # the peaks are magnitudes: a joint that never turns flexor reports 0 (it printed -0.0 before)
+    peaks = Result.from_json(out.read_text()).peaks.joints
+    assert all(pk.max_flexor_torque_Nm >= 0 and pk.max_extensor_torque_Nm >= 0 for pk in peaks.values())
+    assert " -0.0" not in run.stdout

@@ -80,6 +80,14 @@ def test_sts_solve_names_the_same_torque_at_its_limit_as_the_plain_words():
     assert f"for {hit['share']:.0f} % of the movement ({hit['start']:.0f}-{hit['end']:.0f} %)" in line
     below = _with_knee(res, [0.9 * v for v in res.torque_Nm["knee"]])
     assert _limits_line(below) == "no joint torque at its limit"
+    ankle = hit_of(joint="ankle", side="flexor")
+    assert ankle.side_name == "dorsiflexor" and hit_of(joint="knee", side="flexor").side_name == "flexor"
+
+
+def hit_of(joint: str, side: str):
+    from solver.result import TorqueAtLimit
+
+    return TorqueAtLimit(joint=joint, side=side, limit_Nm=1, share_pct=1, seconds=1, start_pct=1, end_pct=1)
 
 
 def test_an_assisted_result_is_checked_on_the_persons_torque_and_names_the_reduction():

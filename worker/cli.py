@@ -90,7 +90,7 @@ def _limits_line(result: Result) -> str:
     if not hits:
         return "no joint torque at its limit"
     return "at its limit: " + "; ".join(
-        f"{h.joint} {h.side} {h.limit_Nm:.0f} N m (both legs) for {h.share_pct:.0f} % of the movement "
+        f"{h.joint} {h.side_name} {h.limit_Nm:.0f} N m (both legs) for {h.share_pct:.0f} % of the movement "
         f"({h.start_pct:.0f}-{h.end_pct:.0f} %)"
         for h in hits
     )

@@ -23,7 +23,7 @@ CONFIG = Path(__file__).with_name("schemathesis.toml")
 HOOKS = Path(__file__).with_name("schemathesis_hooks.py")  # the rules JSON Schema cannot state
 BUDGET_S = 40
 # 40 s and 30 s (60 and 45 until 2026-12-21): on a slow day the suite ran 16 minutes; every phase still runs,
-# with about 1500 and 1200 cases instead of 3200 and 2200 (measured with -s).
+# with about 1500 and 1100 cases instead of 3200 and 2200 (measured with -s).
 
 
 # Both runs are kept: the first as it has run since the API had a fuzz test (every check through the config
