@@ -12,8 +12,9 @@ from tests.support.processes import ApiServer, start_api
 from .conftest import NODES
 from .test_pages import _open_form, _set_nodes, _solve_on_form
 
-# without Playwright the module is skipped (the conftest says why), not a collection error
-expect = pytest.importorskip("playwright.sync_api").expect
+# without Playwright the module is skipped (the conftest says why), not a collection error; exc_type: pytest 9's
+# importorskip catches only ModuleNotFoundError by default, and a broken or hidden Playwright raises ImportError
+expect = pytest.importorskip("playwright.sync_api", exc_type=ImportError).expect
 
 KEY = "clinic-key-123"
 

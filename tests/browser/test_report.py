@@ -27,7 +27,7 @@ def _solved(app_server, bodies):
     [{"duration_s": 1.2, "label": "report quick"}, {"duration_s": 2.2, "label": "report slow"}],
 ], ids=["one", "comparison"])
 def test_the_report_prints_to_a4_pdf(page, app_server, screenshots, bodies, tmp_path):
-    pdfium = pytest.importorskip("pypdfium2")
+    import pypdfium2 as pdfium  # a locked test dependency: missing, the test fails (it used to skip)
     ids, cmp = _solved(app_server, bodies)
     page.goto(f"/report?ids={','.join(ids)}")
     page.wait_for_selector("body[data-ready='report']", timeout=60_000)

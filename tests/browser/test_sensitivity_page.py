@@ -10,8 +10,9 @@ import pytest
 
 from .conftest import NODES
 
-# without Playwright the module is skipped (the conftest says why), not a collection error
-expect = pytest.importorskip("playwright.sync_api").expect
+# without Playwright the module is skipped (the conftest says why), not a collection error; exc_type: pytest 9's
+# importorskip catches only ModuleNotFoundError by default, and a broken or hidden Playwright raises ImportError
+expect = pytest.importorskip("playwright.sync_api", exc_type=ImportError).expect
 
 
 def test_the_sensitivity_page_ranks_the_parameters(page, app_server, screenshots):
