@@ -49,11 +49,14 @@ def _job(conn: Redis, cid: str) -> Job | None:
         return None
 
 
-def state(conn: Redis, cid: str) -> dict[str, Any] | None:
-    raw_def = conn.get(store.capability_key(cid))
-    if raw_def is None:
-        return None
-    definition = json.loads(raw_def)
+def state(conn: Redis, cid: str, definition: dict[str, Any] | None = None) -> dict[str, Any] | None:
+    """The question's state, or None when nothing is known about it (no stored definition). `definition`: the
+    question being submitted, for a look before its definition is stored."""
+    if definition is None:
+        raw_def = conn.get(store.capability_key(cid))
+        if raw_def is None:
+            return None
+        definition = json.loads(raw_def)
     body: dict[str, Any] = {"id": cid, "question": definition["question"], "links": links(cid)}
     raw_progress = conn.get(store.capability_progress_key(cid))
     body["progress"] = json.loads(raw_progress) if raw_progress else None
@@ -80,31 +83,44 @@ def state(conn: Redis, cid: str) -> dict[str, Any] | None:
 
 
 def submit(conn: Redis, body: CapabilityCreate, settings: Settings, client: str) -> dict[str, Any]:
-    """Store the definition and enqueue the search, unless it is answered, queued or running."""
+    """Enqueue the search, unless it is answered, queued or running; its definition is stored only once the
+    question is admitted (a refusal, 429 or 503, leaves nothing behind) or when it is known already."""
     definition = body.definition()
     cid = capability_id(definition)
-    conn.set(store.capability_key(cid), json.dumps(definition), ex=settings.result_ttl_s or None)
-    current = state(conn, cid)
+    ttl = settings.result_ttl_s or None
+    current = state(conn, cid, definition)
     assert current is not None
     if current["status"] in ("finished", "queued", "started"):
+        conn.set(store.capability_key(cid), json.dumps(definition), ex=ttl)  # known work: its handle is kept
         return current
     with admit(conn, client, settings, [cid]):
-        job = _job(conn, cid)
-        if job is not None:
-            job.delete()
-        conn.delete(store.capability_progress_key(cid))
-        limit = probe_time_limit_s(settings)
-        Queue(settings.queue_name, connection=conn, serializer=JSONSerializer).enqueue_call(
-            store.CAPABILITY_TASK,
-            kwargs={"capability_id": cid, "definition": definition, "probe_time_limit_s": limit},
-            # every probe may use its whole limit, and its twin's (an assisted probe also solves the unassisted one)
-            timeout=int(body.max_probes * 2 * limit + settings.job_timeout_s),
-            result_ttl=settings.job_result_ttl_s,
-            failure_ttl=settings.job_failure_ttl_s,
-            retry=Retry(max=settings.job_retries) if settings.job_retries > 0 else None,
-            description=f"capability {definition['question']} {cid[:12]}",
-            job_id=cid,
-        )
+        try:
+            _enqueue(conn, cid, definition, body.max_probes, settings, ttl)
+        except Exception:
+            conn.delete(store.capability_key(cid))  # nothing was queued (Redis full, say): no handle stays
+            raise
     out = state(conn, cid)
     assert out is not None
     return out
+
+
+def _enqueue(
+    conn: Redis, cid: str, definition: dict[str, Any], max_probes: int, settings: Settings, ttl: int | None
+) -> None:
+    conn.set(store.capability_key(cid), json.dumps(definition), ex=ttl)
+    job = _job(conn, cid)
+    if job is not None:
+        job.delete()
+    conn.delete(store.capability_progress_key(cid))
+    limit = probe_time_limit_s(settings)
+    Queue(settings.queue_name, connection=conn, serializer=JSONSerializer).enqueue_call(
+        store.CAPABILITY_TASK,
+        kwargs={"capability_id": cid, "definition": definition, "probe_time_limit_s": limit},
+        # every probe may use its whole limit, and its twin's (an assisted probe also solves the unassisted one)
+        timeout=int(max_probes * 2 * limit + settings.job_timeout_s),
+        result_ttl=settings.job_result_ttl_s,
+        failure_ttl=settings.job_failure_ttl_s,
+        retry=Retry(max=settings.job_retries) if settings.job_retries > 0 else None,
+        description=f"capability {definition['question']} {cid[:12]}",
+        job_id=cid,
+    )

@@ -6,7 +6,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from app.schemas import ScenarioCreate
+from app.schemas import ScenarioCreate, refuse_lone_surrogates
 from solver.capability import ANSWER_KEYS, ASSIST_JOINTS, DURATION_GOALS, MAX_PROBES, QUESTIONS, VERDICTS
 from solver.scenario import AssistProfile
 
@@ -50,6 +50,11 @@ class CapabilityCreate(BaseModel):
     max_probes: int = Field(
         MAX_PROBES, ge=3, le=MAX_PROBES, description="The most solves the search may make."
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_lone_surrogates(cls, data: Any) -> Any:
+        return refuse_lone_surrogates(data)  # a key no validator could name (app/schemas.py)
 
     @field_validator("max_probes", mode="before")
     @classmethod

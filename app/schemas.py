@@ -4,12 +4,46 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from solver.result import Result
 from solver.scenario import Scenario
 
 SolveStatus = Literal["queued", "started", "finished", "failed"]
+
+
+def lone_surrogate_key(value: Any, place: str = "") -> str | None:
+    """Why a JSON body cannot be read (None: it can): the first object key, at any depth, holding a lone surrogate
+    (JSON may escape one, "\\ud800"; UTF-8 has no form for it). A validator naming such a key in its message could
+    not encode it (a 500); checked before any validator runs, this answers 422 naming the place and the key with
+    the character escaped. (String values are left to the field validators, which refuse them by name.)"""
+    if isinstance(value, dict):
+        for key, item in value.items():
+            text = str(key)
+            for i, ch in enumerate(text):
+                if 0xD800 <= ord(ch) <= 0xDFFF:
+                    where = f"{place}: the key" if place else "the key"
+                    return (
+                        f"{where} {text!r} contains a lone surrogate (U+{ord(ch):04X}) at position "
+                        f"{i + 1}; keys must be field names (valid Unicode)"
+                    )
+            bad = lone_surrogate_key(item, f"{place}.{text}" if place else text)
+            if bad is not None:
+                return bad
+    if isinstance(value, list | tuple):
+        for i, item in enumerate(value):
+            bad = lone_surrogate_key(item, f"{place}.{i}" if place else str(i))
+            if bad is not None:
+                return bad
+    return None
+
+
+def refuse_lone_surrogates(data: Any, place: str = "") -> Any:
+    """A before-validator's body: `data` unchanged, or a ValueError naming where a lone surrogate is."""
+    bad = lone_surrogate_key(data, place)
+    if bad is not None:
+        raise ValueError(bad)
+    return data
 
 
 class ScenarioCreate(Scenario):
@@ -37,6 +71,12 @@ class ScenarioCreate(Scenario):
             ]
         },
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_lone_surrogates(cls, data: Any) -> Any:
+        # before the solver's validators, which name keys in their messages (assist_profile.<key>)
+        return refuse_lone_surrogates(data)
 
 
 class ProgressPublic(BaseModel):

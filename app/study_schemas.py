@@ -15,7 +15,7 @@ from pydantic import (
     model_validator,
 )
 
-from app.schemas import ScenarioCreate, SolveErrorPublic, SolveStatus
+from app.schemas import ScenarioCreate, SolveErrorPublic, SolveStatus, refuse_lone_surrogates
 from solver.scenario import LABEL_MAX_CHARS, LABEL_PATTERN, text_problem
 
 STUDY_MAX_POINTS = 50  # solves one study may fan out to
@@ -139,6 +139,11 @@ class StudyCreate(BaseModel):
         "faster); seeded points are cached under ids naming their seed. false: every point is an independent "
         "solve under its plain scenario id",
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_lone_surrogates(cls, data: Any) -> Any:
+        return refuse_lone_surrogates(data)  # a key no validator could name (app/schemas.py)
 
     @field_validator("label", mode="before")
     @classmethod

@@ -167,7 +167,13 @@ def names_json(request: Request) -> Response:
 def static_file(name: str, request: Request) -> Response:
     if "\x00" in name:  # the OS refuses such a path (ValueError): it names no file
         raise Problem(404, "Not found", "no static file with a null byte in its name", slug="not-found")
-    path = (STATIC / name).resolve()
-    if STATIC not in path.parents or not path.is_file() or path.suffix not in TYPES:
-        raise Problem(404, "Not found", f"no static file {name}", slug="not-found")
-    return _conditional(request, path.read_bytes(), TYPES[path.suffix], OWN_CACHE)
+    shown = name if len(name) <= 200 else name[:200] + "..."
+    try:
+        path = (STATIC / name).resolve()
+        found = STATIC in path.parents and path.is_file() and path.suffix in TYPES
+        body = path.read_bytes() if found else b""
+    except (OSError, ValueError):  # a name too long for the file system (ENAMETOOLONG), or none it can hold
+        found = False
+    if not found:
+        raise Problem(404, "Not found", f"no static file {shown}", slug="not-found")
+    return _conditional(request, body, TYPES[path.suffix], OWN_CACHE)
