@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -43,7 +44,9 @@ RUNS = {
 def test_schemathesis_finds_no_server_error_and_no_schema_mismatch(
     procs: Procs, tmp_path: Path, run: str
 ) -> None:
-    exe = shutil.which("schemathesis") or shutil.which("st")
+    # beside this python first (the project's .venv, when it is not activated), then on PATH
+    here = str(Path(sys.executable).parent)
+    exe = shutil.which("schemathesis", path=here) or shutil.which("schemathesis") or shutil.which("st")
     if exe is None:
         pytest.skip("schemathesis is not installed (pip install -e '.[test]')")
     settings = RUNS[run]
