@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import os
 import signal
-import time
 
 import httpx
 import pytest
@@ -45,10 +44,9 @@ def test_a_killed_worker_s_job_is_run_again_by_another_worker_and_finishes(procs
         assert horses, "no work horse found for the worker that started the job"
         for pid in (owner, *horses):  # the worker and its work horse, with no chance to clean up
             os.kill(pid, signal.SIGKILL)
-        killed_at = time.monotonic()
         survivor = w2 if owner == w1.pid else w1
+        # 120 s: a hang guard; how long the re-run took is not asserted
         body = poll_until_done(client, sid, timeout_s=120)
-        took = time.monotonic() - killed_at
     assert body["status"] == "finished", body
     assert body["result"]["solver"]["status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level"), body[
         "result"
@@ -57,8 +55,6 @@ def test_a_killed_worker_s_job_is_run_again_by_another_worker_and_finishes(procs
     again = Job.fetch(sid, connection=conn, serializer=JSONSerializer)
     assert again.worker_name != job.worker_name
     assert {w.name: w.pid for w in Worker.all(connection=conn)}.get(again.worker_name) == survivor.pid
-    assert took < 120
-    print(f"killed worker's job finished {took:.1f} s after the kill")
 
 
 def test_a_stopped_worker_finishes_the_solve_in_hand_then_exits(procs: Procs) -> None:

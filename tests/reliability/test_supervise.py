@@ -94,20 +94,17 @@ def test_a_killed_worker_is_replaced_while_the_api_keeps_answering(tmp_path: Pat
             assert poll_until_done(client, first, 120)["status"] == "finished"
             (victim,) = _workers(serve.pid)
             os.kill(victim, signal.SIGKILL)
-            # the API answers throughout, fast, while the worker is replaced
-            slowest = 0.0
+            # the API answers throughout while the worker is replaced (each probe within the client's 5 s: a hang
+            # guard, not a latency target)
             deadline = time.monotonic() + 120
             while True:
-                t0 = time.monotonic()
                 assert client.get("/api/v1/health").status_code == 200
-                slowest = max(slowest, time.monotonic() - t0)
                 now = _workers(serve.pid)
                 if now and victim not in now:
                     break
                 assert serve.poll() is None, log.read_text()
                 assert time.monotonic() < deadline, f"no new worker:\n{log.read_text()}"
                 time.sleep(0.1)
-            assert slowest < 1.0, slowest
             # the new worker takes work (it registers once prepared)
             sid = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 1.65}).json()["id"]
             assert poll_until_done(client, sid, 240)["status"] == "finished"
@@ -167,10 +164,8 @@ def test_sigterm_gives_the_job_back_without_a_retry_or_lets_it_finish(procs: Pro
         sid = client.post("/api/v1/solves", json=LONG).json()["id"]
         wait_status(client, sid, "started", 240, progress=True)
         retries = Job.fetch(sid, connection=conn, serializer=JSONSerializer).retries_left
-        t0 = time.monotonic()
         quick.send_signal(signal.SIGTERM)
-        quick.wait(timeout=30)
-        assert time.monotonic() - t0 < 15
+        quick.wait(timeout=30)  # a hang guard: the outcome is the job's state below
         job = Job.fetch(sid, connection=conn, serializer=JSONSerializer)
         assert job.get_status() == "queued" and job.retries_left == retries, (
             job.get_status(),

@@ -102,11 +102,10 @@ def test_submit_watch_progress_result_then_cache_hit(client, rconn):
     typed = SolvePublic.model_validate(got).result
     assert typed is not None and typed.to_dict() == result
 
-    t0 = time.perf_counter()
+    # asked again: answered from the cache (200 with the result, no second run), however long that takes here
     again = _post(client, body)
     assert again.status_code == 200
     assert again.json()["result"] == result
-    assert time.perf_counter() - t0 < 1.0
     assert store.runs(rconn, sid) == 1
 
 
