@@ -100,12 +100,6 @@ def test_tests_bench_and_scripts_import_only_declared_dependencies() -> None:
     assert _undeclared(OTHER_DIRS, _declared("runtime", "test")) == []
 
 
-def test_scipy_is_declared_for_the_atlas_builder() -> None:
-    # scripts/build_atlas.py imports scipy; tests/test_atlas.py runs it (a fresh install once lacked it)
-    assert "scipy" in _third_party(OTHER_DIRS)
-    assert "scipy" in _declared("test")
-
-
 def test_the_lock_pins_every_declared_package_within_its_range() -> None:
     pins = _lock()
     for name, req in _declared("runtime", "test", "build").items():
@@ -125,3 +119,25 @@ def test_the_installed_packages_are_the_locked_versions() -> None:
     installed = {_norm(d.metadata["Name"]): d.version for d in md.distributions()}
     wrong = {n: (v, installed.get(n)) for n, v in _lock().items() if installed.get(n) != v}
     assert wrong == {}, f"(locked, installed) differ: run ./scripts/install (it rebuilds .venv): {wrong}"
+
+
+def test_the_scripts_build_and_use_the_project_venv_from_the_lock() -> None:
+    install = (REPO / "scripts" / "install").read_text()
+    assert '--no-deps --only-binary=:all: -r "$LOCK"' in install and "LOCK=requirements.lock" in install
+    assert "pip check" in install and "make_venv" in install
+    code = [ln for ln in install.splitlines() if not ln.lstrip().startswith("#")]
+    on_path = r"(^\s*|\$\(|&&\s*|\|\|\s*)(python3?|pip3?)\s"  # a command that is PATH's python or pip
+    assert not [ln for ln in code if re.search(on_path, ln)], "install uses PATH's python or pip"
+    test = (REPO / "scripts" / "test").read_text()
+    assert "py=.venv/bin/python" in test and not re.search(r"^\s*python\b", test, re.M), (
+        "test uses PATH's python"
+    )
+    assert "exec .venv/bin/sts serve" in (REPO / "scripts" / "run").read_text()
+    ci = (REPO / ".ci" / "run").read_text()
+    assert re.search(r"^rm -rf \.venv$", ci, re.M) and ci.index("rm -rf .venv") < ci.index("./scripts/test <")
+    lock = REPO / "scripts" / "lock"
+    assert lock.stat().st_mode & 0o111 and "--report" in lock.read_text(), "scripts/lock writes the lock"
+    assert (
+        "make_venv" in (REPO / "scripts" / "venv.sh").read_text()
+        and "python3-venv" in (REPO / "scripts" / "venv.sh").read_text()
+    )

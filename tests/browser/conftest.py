@@ -51,7 +51,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         try:
             import playwright.sync_api  # noqa: F401
         except ImportError:
-            reason = "the playwright Python package is not installed (pip install -e '.[test]')"
+            reason = "the playwright Python package is not installed (./scripts/install installs the locked test tools)"
     for item in items:
         if Path(str(item.fspath)).is_relative_to(here):
             item.add_marker(pytest.mark.browser)

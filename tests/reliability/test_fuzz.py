@@ -48,7 +48,7 @@ def test_schemathesis_finds_no_server_error_and_no_schema_mismatch(
     here = str(Path(sys.executable).parent)
     exe = shutil.which("schemathesis", path=here) or shutil.which("schemathesis") or shutil.which("st")
     if exe is None:
-        pytest.skip("schemathesis is not installed (pip install -e '.[test]')")
+        pytest.skip("schemathesis is not installed (./scripts/install installs the locked test tools)")
     settings = RUNS[run]
     r = procs.redis()
     base = procs.api(
