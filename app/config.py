@@ -8,7 +8,7 @@ from pydantic import Field, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from solver.time_limit import DEFAULT_TIME_LIMIT_S, TIMEOUT_MARGIN_S
-from worker.store import DEFAULT_REDIS_URL, QUEUE_NAME, RESULT_TTL_S
+from worker.store import DEFAULT_REDIS_URL, MAX_QUEUED_JOBS, QUEUE_NAME, RESULT_TTL_S
 
 
 class Settings(BaseSettings):
@@ -54,8 +54,16 @@ class Settings(BaseSettings):
         100, ge=0, description="jobs one client's requests created that are queued or running; 0 = no cap"
     )
     max_queued_jobs: int = Field(
-        2000, ge=0, description="jobs waiting (queued, deferred, scheduled) in the whole service; 0 = no cap"
+        MAX_QUEUED_JOBS,
+        ge=0,
+        description="jobs waiting (queued, deferred, scheduled) in the whole service; 0 = no cap",
     )
+    # /health counts a worker live while its heartbeat is younger than this (the workers' STS_WORKER_TTL_S): a
+    # registration that outlived its worker (killed, its record recreated) is shown as stale, not live.
+    worker_ttl_s: int = Field(20, ge=1)
+    # Event streams open at once (app/streams.py): per client (429) and in the whole service (503).
+    sse_max_per_client: int = Field(8, ge=1)
+    sse_max_total: int = Field(64, ge=1)
     # Retention: results and their seeds (worker), labels, study records and summaries (API) expire after this;
     # with Redis' maxmemory-policy volatile-lru only such keys are evicted, never the queue or a queued job.
     result_ttl_s: int = Field(RESULT_TTL_S, ge=0, description="0 = never expire")

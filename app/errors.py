@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import math
 import re
 from typing import Any
@@ -205,10 +206,12 @@ async def _redis_full_handler(request: Request, exc: Exception) -> Response:
 
 async def _redis_down_handler(request: Request, exc: Exception) -> Response:
     retry = get_settings().unavailable_retry_after_s
+    # the error names Redis' host and port: logged, never answered (/health answers anyone)
+    logging.getLogger("sts.api").warning("Redis cannot be reached (%s): %s", request.url.path, exc)
     return problem_response(
         503,
         "Service unavailable",
-        f"the queue and cache (Redis) cannot be reached: {exc}",
+        "the queue and cache (Redis) cannot be reached",
         slug="redis-unavailable",
         instance=request.url.path,
         headers={"Retry-After": str(retry)},

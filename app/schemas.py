@@ -170,16 +170,28 @@ class PresetsPublic(BaseModel):
 
 
 class HealthPublic(BaseModel):
-    status: Literal["ok"]
-    redis: dict[str, Any]
+    status: Literal["ok", "degraded"] = Field(
+        description="ok; degraded: the service answers but cannot do its work (Redis refuses writes, memory "
+        "within the admission reserve, jobs waiting with no live worker): `problems` says what"
+    )
+    problems: list[str] = Field(default_factory=list, description="what makes the service degraded, in words")
+    redis: dict[str, Any] = Field(
+        description="reachable, ping_ms; used_bytes and maxmemory_bytes; with a maxmemory, reserve_bytes (kept "
+        "for the running work) and admits_new_work; writable (false: Redis refuses writes)"
+    )
     queue: dict[str, Any] = Field(
         description="name; length (= queued); per state the job count: queued, started, deferred (study points "
         "waiting for their seed), scheduled, failed, finished, canceled; waiting = queued + deferred + scheduled "
         "(what the backlog cap STS_MAX_QUEUED_JOBS bounds)"
     )
-    workers: dict[str, Any]
+    workers: dict[str, Any] = Field(
+        description="live (heart-beating within STS_WORKER_TTL_S), busy (of the live, solving), registered (RQ's "
+        "list) and stale (registered but silent: a worker killed or paused)"
+    )
     limits: dict[str, Any] | None = Field(
-        None, description="the caps in force: max_queued_jobs, client_max_queued_jobs, rate_limit_per_min"
+        None,
+        description="the caps in force: max_queued_jobs, client_max_queued_jobs, rate_limit_per_min, "
+        "sse_max_per_client, sse_max_total",
     )
     model_version: str
 

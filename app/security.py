@@ -89,14 +89,25 @@ def _window(now: float) -> tuple[int, int]:
 # see room for their jobs and then both add them (they overshot the global cap by about their own number).
 # KEYS: the queue, its deferred and scheduled registries, the reservations (store.ADMITTING_KEY), the client's rate
 # window and pending set. ARGV: rate limit, client cap, global cap, reservation hold (s), pending-set TTL (s), RQ's
-# job key prefix, then the job ids. Answers {0} when admitted, else {1, waiting} (global cap), {2, used} (rate),
-# {3, the client's jobs not ended} (client cap); a refusal changes nothing.
+# job key prefix, the memory reserve's least bytes and fraction (worker.store.memory_reserve_bytes), then the job
+# ids. Answers {0} when admitted, else {1, waiting} (global cap), {2, used} (rate), {3, the client's jobs not
+# ended} (client cap), {4, used bytes, maxmemory} (Redis within its reserve); a refusal changes nothing.
 _ADMIT_LUA = """
 local rate, cap, cap_all = tonumber(ARGV[1]), tonumber(ARGV[2]), tonumber(ARGV[3])
 local hold_s, pending_ttl_s, job_prefix = tonumber(ARGV[4]), tonumber(ARGV[5]), ARGV[6]
-local first, n = 7, #ARGV - 6
+local reserve_min, reserve_fraction = tonumber(ARGV[7]), tonumber(ARGV[8])
+local first, n = 9, #ARGV - 8
 local t = redis.call('TIME')
 local now = tonumber(t[1]) + tonumber(t[2]) / 1e6
+-- memory: what is admitted cannot be evicted, so new work stops while Redis is within its reserve of maxmemory
+-- (the workers' own writes need that room; a Redis that refuses them finishes nothing)
+local info = redis.call('INFO', 'memory')
+local used = tonumber(string.match(info, 'used_memory:(%d+)'))
+local maxmemory = tonumber(string.match(info, 'maxmemory:(%d+)'))
+if used and maxmemory and maxmemory > 0 then
+  local reserve = math.max(math.floor(maxmemory / reserve_fraction), reserve_min)
+  if used > maxmemory - reserve then return {4, used, maxmemory} end
+end
 -- a request that died between admission and enqueue: its reservation lapses
 redis.call('ZREMRANGEBYSCORE', KEYS[4], '-inf', now)
 if cap_all > 0 then
@@ -192,11 +203,27 @@ def admit(
         settings.max_queued_jobs,
     )
     hold: list[str | int] = [ADMISSION_HOLD_S, settings.job_timeout_s * 4, Job.redis_job_namespace_prefix]
-    args = [limit, cap, cap_all, *hold, *ids]
+    reserve = [store.RESERVE_MIN_BYTES, store.RESERVE_FRACTION]
+    args = [limit, cap, cap_all, *hold, *reserve, *ids]
     code, *found = (int(x) for x in cast("list[int]", script(keys=keys, args=args)))
     if code == 0:
         return Admission(conn, ids)
-    retry, (found_n,) = settings.unavailable_retry_after_s, found
+    retry = settings.unavailable_retry_after_s
+    if code == 4:
+        used, maxmemory = found
+        raise Problem(
+            503,
+            "Service unavailable",
+            f"the queue and cache (Redis) are full: {used / 2**20:.1f} MiB used of {maxmemory / 2**20:.1f} MiB, "
+            f"at most {(maxmemory - store.memory_reserve_bytes(maxmemory)) / 2**20:.1f} MiB before new work is "
+            f"refused (the rest is kept for the running work); this request adds {n}; nothing was queued; retry "
+            f"in {retry} s",
+            slug="redis-full",
+            headers={"Retry-After": str(retry)},
+            used_bytes=used,
+            maxmemory_bytes=maxmemory,
+        )
+    (found_n,) = found
     refusals = {
         1: (503, "Service busy", "busy", retry, f"the service has {found_n} solves waiting (at most {cap_all})"),
         2: (429, "Too many submissions", "rate-limited", retry_rate, f"at most {limit} new solves per minute per "

@@ -11,6 +11,13 @@ Two guards on top of RQ's Worker:
 - a short heartbeat grace: RQ keeps a started job's registry entry alive for the monitoring interval + 60 s; a
   job of a SIGKILLed worker is only found abandoned once that entry expires, so `StsWorker` shortens the grace
   to `heartbeat_grace_s` (the job is then re-run through its Retry by the next maintenance pass of any worker).
+
+And three for a registry that stays true (issue 25): every heartbeat re-registers a worker whose registration
+lapsed (a pause under SIGSTOP, an outage, a full Redis); a work horse dies with its worker (PR_SET_PDEATHSIG:
+SIGKILL; the job is run again as for any killed worker) and never writes counters into the record of a worker
+that is gone (which recreated it without a TTL); a full Redis (OutOfMemoryError on a write) is waited out like
+an outage, with backoff, instead of ending the worker: it keeps trying its heartbeat, takes no job while Redis
+refuses writes, and works on when memory frees.
 """
 
 from __future__ import annotations
@@ -27,11 +34,12 @@ import redis.exceptions
 from redis import Redis
 from redis.backoff import ExponentialBackoff
 from redis.retry import Retry
-from rq import Queue, Worker
+from rq import Queue, Worker, worker_registration
 from rq.job import Job
 from rq.serializers import JSONSerializer
 
 from worker import store
+from worker.lifeline import die_with_parent, watch_parent
 from worker.settings import WorkerSettings
 
 log = logging.getLogger("sts.worker")
@@ -75,6 +83,42 @@ class AllowlistJob(Job):
 
 
 _REDIS_DOWN = (redis.exceptions.ConnectionError, redis.exceptions.TimeoutError)
+# Redis at its maxmemory with nothing left to evict: every write that could grow it is refused ("OOM command not
+# allowed"); reads, DEL and EXPIRE still answer. Waited out like an outage (memory frees as results are evicted,
+# jobs end or the operator raises maxmemory).
+_REDIS_FULL = (redis.exceptions.OutOfMemoryError,)
+
+
+def writable(conn: Redis, name: str = "probe") -> bool:
+    """True when Redis takes a write now (a small key with a TTL, so it never adds to what cannot be evicted)."""
+    try:
+        conn.set(f"{store.PREFIX}:writable:{name}", "1", ex=30)
+        return True
+    except _REDIS_FULL:
+        return False
+
+
+def wait_for_writes(
+    conn: Redis, stop: Callable[[], bool] = lambda: False, cap_s: float = 5.0, name: str = "probe"
+) -> bool:
+    """Block until Redis takes writes again (backoff 0.5 s doubling to `cap_s`; an outage meanwhile is waited out
+    too); False if `stop()` turned true first."""
+    delay = 0.5
+    told = False
+    while not stop():
+        try:
+            if writable(conn, name):
+                if told:
+                    log.info("Redis takes writes again")
+                return True
+        except _REDIS_DOWN:
+            pass
+        if not told:
+            log.warning("Redis is full (it refuses writes): waiting for memory, taking no job meanwhile")
+            told = True
+        time.sleep(delay)
+        delay = min(delay * 2, cap_s)
+    return False
 
 
 def wait_for_redis(conn: Redis, stop: Callable[[], bool] = lambda: False, cap_s: float = 5.0) -> bool:
@@ -99,6 +143,44 @@ class StsWorker(Worker):
     shutdown_grace_s = 330.0
     _give_back_id: str | None = None
     _grace_timer: threading.Timer | None = None
+    _worker_pid: int | None = None  # in a work horse: the worker that forked it
+    saw_full = False  # Redis refused a write during this worker's run (run_worker then waits and rejoins)
+    stop_asked = (
+        False  # SIGTERM/SIGINT (RQ sets _stop_requested only when busy; idle it raises StopRequested)
+    )
+    _full_logged_at = float("-inf")
+
+    def _full(self, what: str, exc: Exception) -> None:
+        self.saw_full = True
+        if time.monotonic() - self._full_logged_at > 60:  # at most one line a minute
+            self._full_logged_at = time.monotonic()
+            self.log.warning("Redis is full (%s): %s skipped; retrying", exc, what)
+
+    # --- registration: every heartbeat puts a lapsed registration back --------------------------------------------
+    def heartbeat(self, timeout: int | None = None, pipeline: Any = None) -> None:
+        """RQ's heartbeat, also re-adding this worker to the registries (idempotent); when the worker's hash had
+        expired meanwhile (a SIGSTOP longer than its TTL, an outage, a full Redis) it is written whole again, so a
+        worker that takes jobs is always listed. A full Redis skips the beat (logged) instead of ending the worker."""
+        if self._orphaned():  # a work horse whose worker is gone: nothing of it may be written
+            return
+        if pipeline is not None:  # maintain_heartbeats: its own pipeline rewrites a hash that had expired
+            super().heartbeat(timeout, pipeline=pipeline)
+            worker_registration.register(self, pipeline)
+            return
+        timeout = timeout or self.worker_ttl + 60
+        try:
+            with self.connection.pipeline() as p:
+                super().heartbeat(timeout, pipeline=p)
+                worker_registration.register(self, p)
+                created = p.execute()[0]  # HSET's count of new fields: 1 when the hash was gone
+            if created and not self._is_horse:
+                self.log.warning("worker %s: its registration had lapsed; registered again", self.name)
+                with self.connection.pipeline() as p:
+                    p.hset(self.key, mapping=self.serialize())
+                    p.expire(self.key, timeout)
+                    p.execute()
+        except _REDIS_FULL as exc:
+            self._full("heartbeat", exc)
 
     # --- a Redis outage while a solve runs: keep monitoring the horse, heart-beat again when Redis is back ------
     def maintain_heartbeats(self, job: Job, execution: Any) -> None:
@@ -108,6 +190,27 @@ class StsWorker(Worker):
             self.log.warning(
                 "job %s: Redis unreachable (%s); the solve goes on, heartbeat skipped", job.id, exc
             )
+        except _REDIS_FULL as exc:
+            self._full(f"job {job.id}'s heartbeat (the solve goes on)", exc)
+
+    def check_for_suspension(self, burst: bool) -> None:
+        try:  # RQ's look at `rq suspend` carries a heartbeat: a full Redis refuses it
+            super().check_for_suspension(burst)
+        except _REDIS_FULL as exc:
+            self._full("the heartbeat with the suspension check", exc)
+
+    def dequeue_job_and_maintain_ttl(self, timeout: int | None, max_idle_time: int | None = None) -> Any:
+        """RQ's dequeue, but no job is taken while Redis refuses writes (its start could not be recorded): the
+        worker waits for memory (heart-beating when it can) and then listens again. None only on a stop."""
+        while True:
+            if not wait_for_writes(
+                self.connection, lambda: self._stop_requested or self.stop_asked, name=self.name
+            ):
+                return None
+            try:
+                return super().dequeue_job_and_maintain_ttl(timeout, max_idle_time)
+            except _REDIS_FULL as exc:
+                self._full("taking a job", exc)
 
     def execute_job(self, job: Job, queue: Queue) -> None:
         try:
@@ -117,9 +220,47 @@ class StsWorker(Worker):
             # and is run again once it is found abandoned (its Retry), so nothing accepted is lost.
             self.log.warning("job %s: Redis unreachable after the solve (%s); waiting for it", job.id, exc)
             wait_for_redis(self.connection, lambda: self._stop_requested)
+        except _REDIS_FULL as exc:
+            # Its start or its end could not be recorded: RQ's intermediate queue (a start never recorded) or
+            # the started registry (an end never recorded) hands the job on once it is found stuck or abandoned.
+            self._full(f"recording job {job.id}", exc)
+            wait_for_writes(self.connection, lambda: self._stop_requested, name=self.name)
+
+    # --- the work horse: dies with its worker, never writes into a dead worker's record -------------------------
+    def main_work_horse(self, job: Job, queue: Queue) -> None:
+        self._worker_pid = os.getppid()
+        # the worker killed (kill -9): its job is run again elsewhere, so this solve would only hold a core and
+        # write into a record of a worker that is gone
+        die_with_parent(signal.SIGKILL, self._worker_pid)
+        super().main_work_horse(job, queue)
+
+    def _orphaned(self) -> bool:
+        return self._worker_pid is not None and os.getppid() != self._worker_pid
+
+    def _count(self, pipeline: Any, field: str, by: float) -> None:
+        """The worker's counters: not written once its worker is gone (HINCRBY would recreate its hash with no TTL,
+        listed as live for ever); else written with the hash's TTL renewed after them."""
+        if self._orphaned():
+            return
+        conn = pipeline if pipeline is not None else self.connection
+        if isinstance(by, int):
+            conn.hincrby(self.key, field, by)
+        else:
+            conn.hincrbyfloat(self.key, field, by)
+        conn.expire(self.key, self.worker_ttl + 60)
+
+    def increment_failed_job_count(self, pipeline: Any = None) -> None:
+        self._count(pipeline, "failed_job_count", 1)
+
+    def increment_successful_job_count(self, pipeline: Any = None) -> None:
+        self._count(pipeline, "successful_job_count", 1)
+
+    def increment_total_working_time(self, job_execution_time: Any, pipeline: Any) -> None:
+        self._count(pipeline, "total_working_time", float(job_execution_time.total_seconds()))
 
     # --- SIGTERM: finish within the grace, or give the job back without spending a retry ------------------------
     def request_stop(self, signum: int, frame: Any) -> None:
+        self.stop_asked = True
         job_id = self.get_current_job_id() if self.horse_pid else None
         if job_id is not None:
             self.log.info(
@@ -160,7 +301,7 @@ class StsWorker(Worker):
             self._grace_timer.cancel()
         try:
             super().teardown()
-        except _REDIS_DOWN as exc:
+        except (*_REDIS_DOWN, *_REDIS_FULL) as exc:
             self.log.warning("could not deregister from Redis (%s); the registration expires by itself", exc)
 
     def subscribe(self) -> None:
@@ -202,7 +343,7 @@ def prepare_solver(settings: WorkerSettings) -> float:
     return time.perf_counter() - t0
 
 
-def build_worker(settings: WorkerSettings, conn: Redis, name: str | None = None) -> Worker:
+def build_worker(settings: WorkerSettings, conn: Redis, name: str | None = None) -> StsWorker:
     queue = Queue(settings.queue_name, connection=conn, serializer=JSONSerializer, job_class=AllowlistJob)
     worker = StsWorker(
         [queue],
@@ -250,29 +391,70 @@ def run_worker(
         log.info("prepared num_nodes=%d in %.1f s", settings.prepare_num_nodes, spent)
     conn = connect(settings)
     stopping = [False]
+    _watch_supervisor()
+    delay = settings.restart_backoff_s / 2
     while True:
         worker = build_worker(settings, conn, name)
         log.info("listening on %s queue %s", store.redacted(settings.redis_url), settings.queue_name)
+        full = False
+        began = time.monotonic()
         try:
             worker.work(burst=burst, logging_level="INFO", with_scheduler=False)
         except _REDIS_DOWN as exc:  # while registering: Redis is away at start
             log.warning("Redis unreachable (%s)", exc)
-        stopping[0] = worker._stop_requested or burst
+        except _REDIS_FULL as exc:  # while registering: Redis refuses the registration's writes
+            log.warning("Redis is full (%s): cannot register", exc)
+            full = True
+        stopping[0] = worker._stop_requested or worker.stop_asked or burst
         if stopping[0]:
             return 0
-        # RQ's loop quits on an error it does not handle (a Redis outage longer than the retries): reconnect
-        # and work on, instead of leaving the queue undrained until someone restarts us.
-        try:
-            conn.ping()
-            return 0  # Redis is fine: the loop ended for another reason (an idle limit, a signal)
-        except _REDIS_DOWN:
-            pass
-        log.warning("Redis unreachable: waiting for it, then rejoining the queue")
+        # RQ's loop quits, without a stop, only on an error it does not handle (a Redis outage longer than the
+        # retries, a write refused by a full Redis, or its own): work on, instead of leaving the queue undrained
+        # until someone restarts us (a restarted worker died on its first registration write while Redis stayed
+        # full, 41 times in 10 minutes).
         _stop_on_signal(stopping)
-        if not wait_for_redis(conn, lambda: stopping[0]):
+        try:
+            if full or worker.saw_full or not writable(conn):
+                if not wait_for_writes(conn, lambda: stopping[0]):
+                    return 0
+                log.info("Redis takes writes again: rejoining the queue")
+                name = None
+                continue
+        except _REDIS_DOWN:
+            log.warning("Redis unreachable: waiting for it, then rejoining the queue")
+            if not wait_for_redis(conn, lambda: stopping[0]):
+                return 0
+            log.info("Redis is back: rejoining the queue")
+            name = None  # a fresh registration (the old one may still be expiring)
+            continue
+        # Redis answers and takes writes: the loop ended over an error of its own (RQ logged it). Rejoin after a
+        # backoff that doubles while that keeps happening, as a supervisor restarting us would.
+        ended_soon = time.monotonic() - began < 60
+        delay = min(settings.restart_backoff_max_s, delay * 2) if ended_soon else settings.restart_backoff_s
+        log.warning("the work loop ended; rejoining the queue in %.1f s", delay)
+        deadline = time.monotonic() + delay
+        while time.monotonic() < deadline and not stopping[0]:
+            time.sleep(0.1)
+        if stopping[0]:
             return 0
-        log.info("Redis is back: rejoining the queue")
-        name = None  # a fresh registration (the old one may still be expiring)
+        name = None
+
+
+def _watch_supervisor() -> None:
+    """Under `sts serve` (STS_SUPERVISOR_PID): when the supervisor is gone, however it died, stop, giving a running
+    job back to the queue at once: nobody waits for this worker's grace any more (the kernel's PR_SET_PDEATHSIG
+    sent the first SIGTERM already; this is the second, and the first where prctl is not there)."""
+    supervisor = os.environ.get("STS_SUPERVISOR_PID", "")
+    if not supervisor.isdigit() or os.getppid() != int(supervisor):
+        return
+
+    def orphaned() -> None:
+        log.warning("the supervisor (pid %s) is gone: stopping, giving any running job back", supervisor)
+        for _ in range(2):  # a warm stop, then give the job back (StsWorker.request_force_stop)
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(1.0)
+
+    watch_parent(orphaned, int(supervisor))
 
 
 def _stop_on_signal(flag: list[bool]) -> None:

@@ -9,6 +9,14 @@ Every child is supervised: one that dies is restarted with backoff (Supervisor.w
 Ctrl-C or SIGTERM stops everything: uvicorn first, then the workers (a running solve may finish within the
 workers' STS_SHUTDOWN_GRACE_S, then goes back on the queue without spending a retry; a second Ctrl-C gives it
 back at once), then Redis.
+
+A supervisor that dies without stopping them (kill -9, an OOM kill) takes its children with it (issue 25): each
+child asks the kernel for a signal when its parent dies (PR_SET_PDEATHSIG, worker/lifeline.py: SIGKILL for the API,
+whose port is then free at once; SIGTERM for Redis, which writes its append-only file and exits, and for the
+workers, which also watch their parent and give a running job back to the queue at once). A restart waits for the
+port and for the previous Redis of the data directory (its pid file) to be gone before it starts its own, and
+refuses, saying why, when they are still held after a while. It also refuses a maxmemory too small for the backlog
+cap (worker.store.min_maxmemory_bytes).
 """
 
 from __future__ import annotations
@@ -24,8 +32,76 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from worker.lifeline import preexec
 from worker.settings import WorkerSettings
-from worker.store import redacted, with_password
+from worker.store import memory_bytes, min_maxmemory_bytes, redacted, with_password
+
+# The signal each kind of child gets when its supervisor dies (lifeline.preexec): the API holds nothing worth a
+# grace (and a graceful uvicorn waits for open event streams, keeping the port); Redis and the workers shut down.
+DEATH_SIGNALS = {"api": signal.SIGKILL, "redis": signal.SIGTERM, "workers": signal.SIGTERM}
+SUPERVISOR_PID_ENV = (
+    "STS_SUPERVISOR_PID"  # a worker watches this pid (worker.runner): gone, it gives its job back
+)
+REDIS_PIDFILE = "sts-redis.pid"  # in the data directory: the Redis using its append-only file
+
+
+def check_maxmemory(maxmemory: str, max_queued_jobs: int) -> str | None:
+    """Why `sts serve` must not start with this maxmemory (None: it may start; a warning is printed for an
+    uncapped backlog). Waiting jobs cannot be evicted: a Redis they fill refuses the workers' own writes."""
+    limit = memory_bytes(maxmemory)
+    if limit == 0 or max_queued_jobs == 0:
+        return None
+    need = min_maxmemory_bytes(max_queued_jobs)
+    if limit < need:
+        return (
+            f"STS_REDIS_MAXMEMORY = {maxmemory} ({limit / 2**20:.1f} MiB) is too small for STS_MAX_QUEUED_JOBS = "
+            f"{max_queued_jobs}: waiting jobs are never evicted, and need at least {need / 2**20:.1f} MiB "
+            f"(8 MiB + 12 KiB per waiting job, plus a tenth kept for the workers, at least 2 MiB); raise "
+            f"STS_REDIS_MAXMEMORY or lower STS_MAX_QUEUED_JOBS"
+        )
+    return None
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:  # a zombie has ended
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return True
+
+
+def wait_until_free(host: str, port: int, workdir: str | None, timeout_s: float = 20.0) -> str | None:
+    """Wait (bounded) for the port and the data directory's previous Redis to be free; None when they are, else
+    why not. A supervisor killed with -9 leaves children that are ending (PR_SET_PDEATHSIG) for a moment."""
+    deadline = time.monotonic() + timeout_s
+    pidfile = Path(workdir) / REDIS_PIDFILE if workdir else None
+    while True:
+        held = []
+        if pidfile is not None and pidfile.exists():
+            try:
+                pid = int(pidfile.read_text().strip() or 0)
+            except (OSError, ValueError):
+                pid = 0
+            if pid and pid != os.getpid() and _pid_alive(pid):
+                held.append(f"the data directory {workdir} is used by redis-server pid {pid}")
+        with socket.socket() as sock:
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            try:
+                sock.bind((host, port))
+            except OSError:
+                held.append(f"port {port} on {host or '0.0.0.0'} is in use")
+        if not held:
+            return None
+        if time.monotonic() > deadline:
+            return (
+                "; ".join(held) + " (another sts serve, or one that was killed and whose children still end)"
+            )
+        time.sleep(0.2)
 
 
 def free_port(host: str = "127.0.0.1") -> int:
@@ -106,7 +182,8 @@ def start_redis(
         tmp = workdir = tempfile.mkdtemp(prefix="sts-redis-")
     # AOF in the temporary directory too: if Redis dies, the supervisor restarts it on the same files
     cmd = [exe, *redis_server_args(port, workdir, True, password, maxmemory)]
-    proc = subprocess.Popen(cmd, start_new_session=True)
+    cmd += ["--pidfile", str(Path(workdir) / REDIS_PIDFILE)]  # a restart waits for this Redis to be gone
+    proc = subprocess.Popen(cmd, preexec_fn=preexec(DEATH_SIGNALS["redis"]))  # its own session, dies with us
     if not wait_for_port("127.0.0.1", port, 10, proc):
         proc.kill()
         raise SystemExit(f"redis-server did not start on 127.0.0.1:{port}")
@@ -144,7 +221,10 @@ class Supervisor:
         self.backoff_s, self.backoff_max_s = backoff_s, backoff_max_s
 
     def _spawn(self, child: Child) -> subprocess.Popen:
-        child.proc = subprocess.Popen(child.cmd, env=child.env, start_new_session=True)
+        # its own session (Ctrl-C reaches us only), and it dies with us however we die (worker/lifeline.py)
+        sig = DEATH_SIGNALS.get(child.group, signal.SIGTERM)
+        env = {**child.env, SUPERVISOR_PID_ENV: str(os.getpid())}
+        child.proc = subprocess.Popen(child.cmd, env=env, preexec_fn=preexec(sig))
         child.started_at = time.monotonic()
         child.restart_at = None
         return child.proc
@@ -281,6 +361,18 @@ def serve(host: str, port: int, workers: int, data_dir: str | None = None) -> in
     _install_stop_handlers(stop, sup)
     tmp = None
     redis_url = env.get("STS_REDIS_URL")
+    if not redis_url:
+        why = check_maxmemory(settings.redis_maxmemory, settings.max_queued_jobs)
+        if why is not None:
+            raise SystemExit(f"sts serve: {why}")
+        if settings.max_queued_jobs == 0 and memory_bytes(settings.redis_maxmemory) > 0:
+            _log(
+                "warning: STS_MAX_QUEUED_JOBS = 0 (no backlog cap): waiting jobs may fill Redis' maxmemory "
+                f"{settings.redis_maxmemory}; the API then refuses new work (503 redis-full)"
+            )
+    why = wait_until_free(host, port, None if redis_url else data_dir)
+    if why is not None:
+        raise SystemExit(f"sts serve: cannot start: {why}")
     try:
         if redis_url:
             print(f"using Redis at {redacted(redis_url)}", flush=True)

@@ -6,7 +6,7 @@ from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from solver.time_limit import DEFAULT_TIME_LIMIT_S, TIMEOUT_MARGIN_S
-from worker.store import DEFAULT_REDIS_URL, QUEUE_NAME, RESULT_TTL_S
+from worker.store import DEFAULT_REDIS_URL, MAX_QUEUED_JOBS, QUEUE_NAME, RESULT_TTL_S
 
 
 class WorkerSettings(BaseSettings):
@@ -50,6 +50,9 @@ class WorkerSettings(BaseSettings):
     # Redis memory (sts serve's private Redis): maxmemory with volatile-lru, so only keys with a TTL (results,
     # seeds, labels, progress) are evicted, never the queue or a queued job; "0" = no limit.
     redis_maxmemory: str = "1gb"
+    # The API's backlog cap (STS_MAX_QUEUED_JOBS, app/config.py): `sts serve` refuses a maxmemory too small for it
+    # (worker.store.min_maxmemory_bytes).
+    max_queued_jobs: int = Field(MAX_QUEUED_JOBS, ge=0)
     # Solves are batch work: a worker (and the work horses it forks) runs at this nice level, so that the API on the
     # same machine answers cache hits and health checks first (Linux nice, 0-19; 0 = no change).
     niceness: int = Field(10, ge=0, le=19)

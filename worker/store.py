@@ -8,7 +8,7 @@ This module imports nothing but redis and the standard library, so the web proce
 | `sts:seed:{id}`         | a finished solve's optimum (primal, dual): a study seed   | as the result                  |
 | `sts:failure:{id}`      | {kind, message, solver_status} of a failed solve     | failure TTL; cleared on resubmit |
 | `sts:progress:{id}`     | the latest IPOPT progress {iteration, objective, ...}| progress TTL                   |
-| `sts:runs`              | hash id -> number of solves started (observability)  | no TTL                         |
+| `sts:runs:{id}`         | number of solves of id started (observability)       | 7 days after the last start    |
 | `sts:enqueue:{id}`      | a short lock while a seeded study point's job is created | seconds                    |
 | `sts:resubmit:{id}`     | a short lock while a failed id is deleted and requeued | seconds                      |
 | `sts:label:{client}:{kind}:{id}` | a client's label of a solve or study      | STS_RESULT_TTL_S               |
@@ -43,6 +43,43 @@ ADMITTING_KEY = f"{PREFIX}:admitting"
 # volatile-lru) may evict them earlier under memory pressure; the queue and queued jobs carry none and are never
 # evicted. STS_RESULT_TTL_S (API and workers) overrides it.
 RESULT_TTL_S = 30 * 86400
+
+# Memory (issue 25). What cannot be evicted (the queue, RQ's job records and registries: no TTL) must fit under
+# maxmemory with room to spare, or a full Redis refuses the workers' own writes (registration, heartbeats, a job's
+# start and end) and nothing finishes again. So the API admits new work only while Redis uses less than maxmemory
+# minus a reserve (a tenth, at least 2 MiB: what the workers and the results in flight write), and `sts serve`
+# refuses a maxmemory too small for STS_MAX_QUEUED_JOBS waiting jobs. A waiting job holds about 8.6 kB (its RQ
+# hash with the scenario, its queue entry, its reservation and pending entry, the client's label; measured with
+# 100-node scenarios): counted as 12 KiB. Redis itself, the registries and the workers' records: 8 MiB.
+MAX_QUEUED_JOBS = 2000  # STS_MAX_QUEUED_JOBS' default (app/config.py, worker/settings.py)
+JOB_BYTES = 12 * 1024
+REDIS_BASE_BYTES = 8 * 1024 * 1024
+RESERVE_MIN_BYTES = 2 * 1024 * 1024
+RESERVE_FRACTION = 10  # the reserve is maxmemory / 10, at least RESERVE_MIN_BYTES
+
+
+def memory_reserve_bytes(maxmemory: int) -> int:
+    """The memory kept free for the workers: admission stops when Redis uses more than maxmemory minus this."""
+    return max(maxmemory // RESERVE_FRACTION, RESERVE_MIN_BYTES)
+
+
+def min_maxmemory_bytes(max_queued_jobs: int) -> int:
+    """The smallest maxmemory that holds `max_queued_jobs` waiting jobs below the reserve (2000: 35 MiB)."""
+    need = REDIS_BASE_BYTES + max_queued_jobs * JOB_BYTES
+    return max(-(-need * RESERVE_FRACTION // (RESERVE_FRACTION - 1)), need + RESERVE_MIN_BYTES)
+
+
+_UNITS = {"": 1, "b": 1, "k": 1000, "kb": 1024, "m": 1000**2, "mb": 1024**2, "g": 1000**3, "gb": 1024**3}
+
+
+def memory_bytes(text: str) -> int:
+    """Redis' memory notation ("1gb", "3mb", "500k", "1048576") in bytes; ValueError if it is none."""
+    t = text.strip().lower()
+    digits = t.rstrip("kmgb")
+    unit = t[len(digits) :]
+    if not digits.isdigit() or unit not in _UNITS:
+        raise ValueError(f"{text!r} is not a Redis memory size (e.g. 1gb, 512mb, 0)")
+    return int(digits) * _UNITS[unit]
 
 
 def with_password(url: str, password: str | None) -> str:
@@ -133,13 +170,24 @@ def read_result_and_progress(conn: Redis, scenario_id: str) -> tuple[bytes | Non
     return raw, (None if prog is None else json.loads(prog))
 
 
+RUNS_TTL_S = 7 * 86400  # a count lives this long after its last start
+
+
+def runs_key(scenario_id: str) -> str:
+    return f"{RUNS_KEY}:{scenario_id}"
+
+
 def count_run(conn: Redis, scenario_id: str) -> int:
-    """How many times a solve of this id has started, in the hash sts:runs (observability; dedupe tests)."""
-    return int(conn.hincrby(RUNS_KEY, scenario_id, 1))
+    """How many times a solve of this id has started (observability; dedupe tests): one counter per id,
+    `sts:runs:{id}`, kept RUNS_TTL_S after its last start (the one hash sts:runs had no TTL and grew for ever)."""
+    pipe = conn.pipeline(transaction=True)
+    pipe.incr(runs_key(scenario_id))
+    pipe.expire(runs_key(scenario_id), RUNS_TTL_S)
+    return int(pipe.execute()[0])
 
 
 def runs(conn: Redis, scenario_id: str) -> int:
-    return int(conn.hget(RUNS_KEY, scenario_id) or 0)
+    return int(conn.get(runs_key(scenario_id)) or 0)
 
 
 def read_result_raw(conn: Redis, scenario_id: str) -> bytes | None:

@@ -13,7 +13,7 @@ from fastapi import APIRouter, Body
 from starlette.concurrency import run_in_threadpool
 from starlette.responses import Response, StreamingResponse
 
-from app import labels, solves
+from app import labels, solves, streams
 from app.api.responses import (
     INVALID,
     NOT_FINISHED,
@@ -135,7 +135,9 @@ def _sse(event: str, data: dict[str, Any]) -> bytes:
     summary="Progress as Server-Sent Events",
     description="`status` events when the status changes, `progress` events while IPOPT iterates (iteration, "
     "objective, constraint violation, elapsed seconds), and a final `status` event (finished or failed) that "
-    "ends the stream. The result itself is at the solve's URL.",
+    "ends the stream. The result itself is at the solve's URL. Streams open at once are capped per client "
+    "(STS_SSE_MAX_PER_CLIENT: 429) and in the whole service (STS_SSE_MAX_TOTAL: 503), both with `Retry-After`; "
+    "a solve already finished or failed answers its final event at once and holds no place.",
     response_class=StreamingResponse,
     responses={
         200: {
@@ -150,70 +152,94 @@ def _sse(event: str, data: dict[str, Any]) -> bytes:
             "description": "an event stream",
         },
         404: NOT_FOUND,
+        429: RATE_LIMITED,
         503: UNAVAILABLE,
     },
 )
 async def read_solve_events(
-    solve_id: SolveIdPath, conn: RedisDep, settings: SettingsDep
+    solve_id: SolveIdPath, client: ClientDep, conn: RedisDep, settings: SettingsDep
 ) -> StreamingResponse:
     first = await run_in_threadpool(solves.state, conn, solve_id)
     if first is None:
         raise _unknown(solve_id)
+    lease = None
+    if first.status not in ("finished", "failed"):  # a stream that ends at once holds no place
+        lease = await run_in_threadpool(streams.open_stream, conn, client, settings)
 
     async def stream() -> AsyncIterator[bytes]:
-        st: solves.SolveState | None = first
-        last_status: str | None = None
-        last_progress: dict[str, Any] | None = None
-        started = last_sent = time.monotonic()
-        while True:
-            if st is None:
-                yield _sse(
-                    "status",
-                    {
-                        "id": solve_id,
-                        "status": "failed",
-                        "error": {
-                            "kind": "worker_error",
-                            "message": "the job disappeared",
-                            "solver_status": None,
-                        },
-                    },
-                )
-                return
-            if st.progress is not None and st.progress != last_progress:
-                last_progress = st.progress
-                yield _sse("progress", st.progress)
-                last_sent = time.monotonic()
-            if st.status != last_status:
-                last_status = st.status
-                yield _sse("status", st.public_events_status())
-                last_sent = time.monotonic()
-            if st.status in ("finished", "failed"):
-                return
-            now = time.monotonic()
-            if now - started > settings.sse_max_duration_s:
-                yield _sse(
-                    "timeout", {"id": solve_id, "detail": "stream closed; reconnect to keep following"}
-                )
-                return
-            if now - last_sent > settings.sse_keepalive_s:
-                yield b": keep-alive\n\n"
-                last_sent = now
-            await asyncio.sleep(settings.sse_poll_interval_s)
-            try:
-                st = await run_in_threadpool(solves.state, conn, solve_id)
-            except (redis.exceptions.ConnectionError, redis.exceptions.TimeoutError) as exc:
-                yield _sse(
-                    "error",
-                    {
-                        "status": 503,
-                        "detail": f"Redis cannot be reached: {exc}",
-                        "retry_after_s": settings.unavailable_retry_after_s,
-                    },
-                )
-                return
+        try:
+            async for chunk in _events(first, solve_id, conn, settings, lease):
+                yield chunk
+        finally:
+            if lease is not None:
+                try:
+                    lease.close()
+                except redis.exceptions.RedisError:
+                    pass  # the lease lapses by itself (streams.LEASE_S)
 
     return StreamingResponse(stream(), media_type=_EVENTS_MEDIA_TYPE, headers=_EVENTS_HEADERS)
+
+
+async def _events(
+    first: solves.SolveState,
+    solve_id: str,
+    conn: Any,
+    settings: Any,
+    lease: streams.StreamLease | None,
+) -> AsyncIterator[bytes]:
+    """The stream's events (read_solve_events): status and progress changes, keep-alives, the end."""
+    st: solves.SolveState | None = first
+    last_status: str | None = None
+    last_progress: dict[str, Any] | None = None
+    started = last_sent = renewed = time.monotonic()
+    while True:
+        if st is None:
+            yield _sse(
+                "status",
+                {
+                    "id": solve_id,
+                    "status": "failed",
+                    "error": {
+                        "kind": "worker_error",
+                        "message": "the job disappeared",
+                        "solver_status": None,
+                    },
+                },
+            )
+            return
+        if st.progress is not None and st.progress != last_progress:
+            last_progress = st.progress
+            yield _sse("progress", st.progress)
+            last_sent = time.monotonic()
+        if st.status != last_status:
+            last_status = st.status
+            yield _sse("status", st.public_events_status())
+            last_sent = time.monotonic()
+        if st.status in ("finished", "failed"):
+            return
+        now = time.monotonic()
+        if now - started > settings.sse_max_duration_s:
+            yield _sse("timeout", {"id": solve_id, "detail": "stream closed; reconnect to keep following"})
+            return
+        if now - last_sent > settings.sse_keepalive_s:
+            yield b": keep-alive\n\n"
+            last_sent = now
+        await asyncio.sleep(settings.sse_poll_interval_s)
+        try:
+            st = await run_in_threadpool(solves.state, conn, solve_id)
+            if lease is not None and time.monotonic() - renewed > streams.RENEW_S:
+                renewed = time.monotonic()
+                await run_in_threadpool(lease.renew)
+        except (redis.exceptions.ConnectionError, redis.exceptions.TimeoutError):
+            yield _sse(
+                "error",
+                {
+                    "status": 503,
+                    "detail": "the queue and cache (Redis) cannot be reached",
+                    "retry_after_s": settings.unavailable_retry_after_s,
+                },
+            )
+            return
 
 
 _EVENTS_MEDIA_TYPE = "text/event-stream"
