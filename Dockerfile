@@ -18,11 +18,12 @@ RUN apt-get update \
 
 WORKDIR /srv/sts
 
-# Dependencies first (their layer is reused while only the code changes), read from pyproject.toml itself.
-COPY pyproject.toml README.md ./
+# Dependencies first (their layer is reused while only the code changes), read from pyproject.toml itself: the
+# runtime ones only, at the versions requirements.lock pins (as constraints: the lock holds the test tools too).
+COPY pyproject.toml README.md requirements.lock ./
 RUN python -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml', 'rb'))['project']['dependencies']))" \
         > /tmp/requirements.txt \
-    && pip install -r /tmp/requirements.txt
+    && pip install -c requirements.lock -r /tmp/requirements.txt
 
 COPY solver ./solver
 COPY worker ./worker
