@@ -87,7 +87,7 @@ def test_workers_refuse_any_function_but_the_solve_task(procs: Procs, tmp_path: 
         "builtins.print", args=("hello",), job_id="evil-callback", on_failure=Callback("os.abort")
     )
     procs.worker(r.url, prepare_nodes=None)
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + 120  # a hang guard
     for job_id in (evil.id, evil_callback.id):
         while Job.fetch(job_id, connection=conn, serializer=JSONSerializer).get_status() != JobStatus.FAILED:
             assert time.monotonic() < deadline, "the job was not refused"

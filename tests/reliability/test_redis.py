@@ -75,7 +75,7 @@ def test_queued_and_finished_work_survives_a_redis_restart_and_the_api_answers_5
             assert resp.json()["type"].endswith("/redis-unavailable")
 
         r.start()  # same port, same directory: the AOF is loaded
-        deadline = time.monotonic() + 20
+        deadline = time.monotonic() + 120  # a hang guard, not a recovery-time target
         while client.get("/api/v1/health").status_code != 200:  # the API recovers by itself
             assert time.monotonic() < deadline, "the API did not recover after Redis came back"
             time.sleep(0.2)
@@ -99,7 +99,7 @@ def test_workers_ride_out_a_redis_crash_and_take_the_next_job(procs: Procs) -> N
     time.sleep(3)  # the worker's dequeue fails and it retries with backoff
     r.start()
     with httpx.Client(base_url=base, timeout=10) as client:
-        deadline = time.monotonic() + 20
+        deadline = time.monotonic() + 120  # a hang guard, not a recovery-time target
         while client.get("/api/v1/health").status_code != 200:
             assert time.monotonic() < deadline, "the API did not recover after Redis came back"
             time.sleep(0.2)

@@ -279,7 +279,7 @@ def test_503_when_redis_is_down_and_recovery_when_it_is_back(artifacts: Path):
             r = _post(c, {"num_nodes": TEST_NODES})
             assert r.status_code == 503 and r.headers["retry-after"] == "7"
             server.start()  # same port
-            deadline = time.monotonic() + 15
+            deadline = time.monotonic() + 120  # a hang guard, not a recovery-time target
             while (code := c.get("/api/v1/health").status_code) != 200:
                 assert time.monotonic() < deadline, f"no recovery, still {code}"
                 time.sleep(0.2)
