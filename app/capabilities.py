@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import time
 from typing import Any
 
 from redis import Redis
@@ -88,26 +89,50 @@ def submit(conn: Redis, body: CapabilityCreate, settings: Settings, client: str)
     definition = body.definition()
     cid = capability_id(definition)
     ttl = settings.result_ttl_s or None
+    store.release_overdue_handles(conn, settings.result_ttl_s, time.time())
     current = state(conn, cid, definition)
     assert current is not None
-    if current["status"] in ("finished", "queued", "started"):
-        conn.set(store.capability_key(cid), json.dumps(definition), ex=ttl)  # known work: its handle is kept
+    if current["status"] == "finished":
+        conn.set(store.capability_key(cid), json.dumps(definition), ex=ttl)  # known: its handle is kept
+        return current
+    if current["status"] in ("queued", "started"):
+        conn.set(store.capability_key(cid), json.dumps(definition))  # running: held, never evicted
+        store.hold_handle(conn, store.capability_key(cid), time.time() + hold_s(body.max_probes, settings))
         return current
     with admit(conn, client, settings, [cid]):
         try:
             _enqueue(conn, cid, definition, body.max_probes, settings, ttl)
         except Exception:
             conn.delete(store.capability_key(cid))  # nothing was queued (Redis full, say): no handle stays
+            conn.zrem(store.HANDLES_KEY, store.capability_key(cid))
             raise
     out = state(conn, cid)
     assert out is not None
     return out
 
 
+def job_timeout_s(max_probes: int, settings: Settings) -> int:
+    # every probe may use its whole limit, and its twin's (an assisted probe also solves the unassisted one)
+    return int(max_probes * 2 * probe_time_limit_s(settings) + settings.job_timeout_s)
+
+
+def hold_s(max_probes: int, settings: Settings) -> float:
+    """The longest a question's definition stays held (no TTL) if nobody reads it after its search: the job's
+    timeout for each of its runs (a backstop: the worker releases it with the answer, a read when it failed)."""
+    return job_timeout_s(max_probes, settings) * (settings.job_retries + 1) + 3 * settings.job_timeout_s
+
+
+def release_if_ended(conn: Redis, cid: str, status: str, settings: Settings) -> None:
+    if status in ("finished", "failed"):
+        store.release_handle(conn, store.capability_key(cid), settings.result_ttl_s)
+
+
 def _enqueue(
     conn: Redis, cid: str, definition: dict[str, Any], max_probes: int, settings: Settings, ttl: int | None
 ) -> None:
-    conn.set(store.capability_key(cid), json.dumps(definition), ex=ttl)
+    # held (no TTL: never evicted) while the search runs; the worker releases it with the answer
+    conn.set(store.capability_key(cid), json.dumps(definition))
+    store.hold_handle(conn, store.capability_key(cid), time.time() + hold_s(max_probes, settings))
     job = _job(conn, cid)
     if job is not None:
         job.delete()
@@ -116,8 +141,7 @@ def _enqueue(
     Queue(settings.queue_name, connection=conn, serializer=JSONSerializer).enqueue_call(
         store.CAPABILITY_TASK,
         kwargs={"capability_id": cid, "definition": definition, "probe_time_limit_s": limit},
-        # every probe may use its whole limit, and its twin's (an assisted probe also solves the unassisted one)
-        timeout=int(max_probes * 2 * limit + settings.job_timeout_s),
+        timeout=job_timeout_s(max_probes, settings),
         result_ttl=settings.job_result_ttl_s,
         failure_ttl=settings.job_failure_ttl_s,
         retry=Retry(max=settings.job_retries) if settings.job_retries > 0 else None,

@@ -57,9 +57,17 @@ def create(conn: Redis, body: StudyCreate, settings: Settings, client: str) -> d
         "created_s": time.time(),
     }
     ttl = settings.result_ttl_s or None
-    with admit(conn, client, settings, [sid for sid in ids if solves.needs_job(conn, sid)]):
-        if not conn.set(study_key(p.id), store.dumps(record), nx=True, ex=ttl) and ttl:
-            conn.expire(study_key(p.id), ttl)
+    new_jobs = [sid for sid in ids if solves.needs_job(conn, sid)]
+    now = time.time()
+    store.release_overdue_handles(conn, settings.result_ttl_s, now)
+    with admit(conn, client, settings, new_jobs):
+        if new_jobs:
+            # work to do: the record is held (no TTL, never evicted) until the study ends (read_study releases it)
+            conn.set(study_key(p.id), store.dumps(record), nx=True)
+            store.hold_handle(conn, study_key(p.id), now + handle_hold_s(len(new_jobs), settings))
+        elif not conn.set(study_key(p.id), store.dumps(record), nx=True, ex=ttl) and ttl:
+            if conn.zscore(store.HANDLES_KEY, study_key(p.id)) is None:  # a held record stays held
+                conn.expire(study_key(p.id), ttl)
         stored = load(conn, p.id) or record
         for i in submission_order(parents):
             pt = stored["points"][i]
@@ -74,6 +82,18 @@ def create(conn: Redis, body: StudyCreate, settings: Settings, client: str) -> d
         keep=True,
     )
     return stored
+
+
+def handle_hold_s(jobs: int, settings: Settings) -> float:
+    """The longest a handle stays held when nobody reads it after its work: every job at its timeout, one after
+    the other, with each retry (a backstop: reading the finished study releases it at once)."""
+    return (jobs + 3) * settings.job_timeout_s * (settings.job_retries + 1)
+
+
+def release_if_ended(conn: Redis, study_id: str, status: str, settings: Settings) -> None:
+    """A finished or failed study's record gets its TTL (it was held while its points ran)."""
+    if status in ("finished", "failed"):
+        store.release_handle(conn, study_key(study_id), settings.result_ttl_s)
 
 
 def load(conn: Redis, study_id: str) -> dict[str, Any] | None:

@@ -120,4 +120,6 @@ def run_capability(
     out["id"] = capability_id
     ttl = settings.result_ttl_s or None
     conn.set(store.capability_result_key(capability_id), store.dumps(out), ex=ttl)
+    # the question's definition was held (no TTL) while it ran: now it is kept like its answer
+    store.release_handle(conn, store.capability_key(capability_id), settings.result_ttl_s)
     return {"id": capability_id, "solves": out["solves"]}

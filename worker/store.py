@@ -15,6 +15,9 @@ This module imports nothing but redis and the standard library, so the web proce
 | `sts:pending:{client}`  | jobs a client's work created, not yet ended (cap)    | 4 x job timeout                |
 | `sts:ratelimit:{client}:{minute}` | solves admitted in that minute         | 61 s                           |
 | `sts:admitting`         | jobs admitted, not yet queued (id -> lapses at) | none (never evicted); members 60 s |
+| `sts:study:{id}`        | a study's record (a client's handle)                 | none while held, then result TTL |
+| `sts:capability:{id}`   | a capability question's definition (a handle)        | none while held, then result TTL |
+| `sts:handles`           | handles held while their work runs (key -> backstop) | none (never evicted)           |
 | RQ's own keys           | queue `rq:queue:{QUEUE_NAME}`, job `rq:job:{id}`     | RQ's result/failure TTLs       |
 """
 
@@ -228,3 +231,41 @@ def capability_progress_key(capability_id: str) -> str:
 
 def capability_result_key(capability_id: str) -> str:
     return f"{PREFIX}:capability:{capability_id}:result"
+
+
+# Client handles (issue 25): a study's record and a capability question's definition are what a client's id
+# names. Under volatile-lru a key with a TTL may be evicted at any time, and a handle evicted while its work ran
+# answered 404 for work still going on. So a handle has no TTL while its work is queued or running (held: listed
+# in HANDLES_KEY with the time it is released by at the latest, a backstop for work nobody looks at again), and
+# gets its TTL when the work ends (released): from then on it is kept like a result, and like a result it may
+# be evicted under memory pressure (posting the same study or question again gives it back under the same id).
+HANDLES_KEY = f"{PREFIX}:handles"
+
+
+def hold_handle(conn: Redis, key: str, until_s: float) -> None:
+    """`key` is not evicted (no TTL) until it is released, at `until_s` (epoch seconds) at the latest."""
+    pipe = conn.pipeline(transaction=True)
+    pipe.persist(key)
+    pipe.zadd(HANDLES_KEY, {key: until_s})
+    pipe.execute()
+
+
+def release_handle(conn: Redis, key: str, ttl_s: int) -> bool:
+    """The work behind `key` has ended: it gets its TTL (0: none) and may be evicted like a result. True when it
+    was held."""
+    if conn.zscore(HANDLES_KEY, key) is None:
+        return False
+    pipe = conn.pipeline(transaction=True)
+    if ttl_s:
+        pipe.expire(key, ttl_s)
+    pipe.zrem(HANDLES_KEY, key)
+    pipe.execute()
+    return True
+
+
+def release_overdue_handles(conn: Redis, ttl_s: int, now_s: float, most: int = 100) -> int:
+    """Release the handles whose backstop time has passed (their work ended unseen, or was lost)."""
+    keys = cast("list[bytes]", conn.zrangebyscore(HANDLES_KEY, "-inf", now_s, start=0, num=most))
+    for key in keys:
+        release_handle(conn, key.decode(), ttl_s)
+    return len(keys)

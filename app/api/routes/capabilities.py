@@ -104,4 +104,5 @@ def read_capability(capability_id: CapabilityIdPath, conn: RedisDep, settings: S
         raise Problem(
             404, "Unknown capability question", f"no question with id {capability_id}", slug="not-found"
         )
+    capabilities.release_if_ended(conn, capability_id, body["status"], settings)  # held while it ran
     return _answer(body, settings, created=False)

@@ -75,6 +75,7 @@ def _public(conn: Any, study_id: str, client: str, settings: Any) -> dict[str, A
     )
     if public is None:
         raise _unknown(study_id)
+    study_store.release_if_ended(conn, study_id, public.status, settings)  # held while its points ran
     return public.model_dump(mode="json")
 
 
