@@ -6,7 +6,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from app.schemas import ScenarioCreate, refuse_lone_surrogates
+from app.schemas import SCENARIO_RULES, ScenarioCreate, refuse_lone_surrogates, rules_schema, rules_text
 from solver.capability import ANSWER_KEYS, ASSIST_JOINTS, DURATION_GOALS, MAX_PROBES, QUESTIONS, VERDICTS
 from solver.scenario import AssistProfile
 
@@ -24,11 +24,22 @@ def _default_base() -> ScenarioCreate:
     return ScenarioCreate.model_validate({})
 
 
+CAPABILITY_RULES = [
+    "profile: its points' pct values strictly increase (as a scenario's assist_profile); it is used by "
+    "least_assistance only (ignored otherwise)",
+    "the base obeys ScenarioCreate's rules",
+]
+
+
 class CapabilityCreate(BaseModel):
     """A question about a person (the base scenario): the lowest seat they can rise from, the least assistance that
     lets them rise, or the best duration."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(
+        extra="forbid",
+        allow_inf_nan=False,
+        json_schema_extra={"x-cross-field-rules": rules_schema(CAPABILITY_RULES + SCENARIO_RULES)},
+    )
 
     question: Question = Field(
         description="lowest_seat: the lowest seat_height_pct (to 1 %) from which a rise is feasible; "
@@ -82,6 +93,9 @@ class CapabilityCreate(BaseModel):
         if self.question == "best_duration":
             out["goal"] = self.goal
         return out
+
+
+CapabilityCreate.__doc__ = (CapabilityCreate.__doc__ or "") + rules_text(CAPABILITY_RULES)
 
 
 class CapabilityProgress(BaseModel):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, JsonValue, model_validator
 
 from solver.result import Result
 from solver.scenario import Scenario
@@ -46,6 +46,29 @@ def refuse_lone_surrogates(data: Any, place: str = "") -> Any:
     return data
 
 
+# Rules across fields that JSON Schema does not express here (issue 25: schema-valid bodies were refused by rules
+# the document did not state). Each breach is a 422 naming the fields; stated in the description and, for tools,
+# under the extension `x-cross-field-rules`.
+SCENARIO_RULES = [
+    "a joint's device is a share or a profile, not both: assist_knee_pct > 0 excludes assist_profile.knee, "
+    "assist_hip_pct > 0 excludes assist_profile.hip",
+    "assist_profile.<joint>.points: the pct values (first of each pair) strictly increase",
+    "a measured strength is a torque with its angle: knee_extensor_torque_Nm and knee_measured_angle_deg are given "
+    "together or not at all, and so are hip_extensor_torque_Nm and hip_measured_angle_deg",
+    "knee_extensor_torque_Nm replaces knee_strength_pct: with a measured knee torque, knee_strength_pct stays 100",
+    "object keys are field names: a key holding a lone surrogate (\\ud800) is refused",
+]
+
+
+def rules_schema(rules: list[str]) -> list[JsonValue]:
+    """The rules as the schema's `x-cross-field-rules` extension."""
+    return list(rules)
+
+
+def rules_text(rules: list[str]) -> str:
+    return " Rules across fields (each breach: 422 naming the fields): " + "; ".join(rules) + "."
+
+
 class ScenarioCreate(Scenario):
     """A sit-to-stand scenario. Every field is optional (defaults below); unknown fields, NaN, infinities,
     booleans and out-of-range values are rejected with a 422 naming the field, the value and the allowed range."""
@@ -53,6 +76,7 @@ class ScenarioCreate(Scenario):
     model_config = ConfigDict(
         title="ScenarioCreate",
         json_schema_extra={
+            "x-cross-field-rules": rules_schema(SCENARIO_RULES),
             "examples": [
                 {},
                 {
@@ -68,7 +92,7 @@ class ScenarioCreate(Scenario):
                     },
                     "label": "knee device, 40 N m from 20 to 60 %, limited to 30 N m",
                 },
-            ]
+            ],
         },
     )
 
@@ -77,6 +101,9 @@ class ScenarioCreate(Scenario):
     def _no_lone_surrogates(cls, data: Any) -> Any:
         # before the solver's validators, which name keys in their messages (assist_profile.<key>)
         return refuse_lone_surrogates(data)
+
+
+ScenarioCreate.__doc__ = (ScenarioCreate.__doc__ or "") + rules_text(SCENARIO_RULES)
 
 
 class ProgressPublic(BaseModel):

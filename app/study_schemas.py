@@ -15,7 +15,15 @@ from pydantic import (
     model_validator,
 )
 
-from app.schemas import ScenarioCreate, SolveErrorPublic, SolveStatus, refuse_lone_surrogates
+from app.schemas import (
+    SCENARIO_RULES,
+    ScenarioCreate,
+    SolveErrorPublic,
+    SolveStatus,
+    refuse_lone_surrogates,
+    rules_schema,
+    rules_text,
+)
 from solver.scenario import LABEL_MAX_CHARS, LABEL_PATTERN, text_problem
 
 STUDY_MAX_POINTS = 50  # solves one study may fan out to
@@ -56,16 +64,25 @@ def _default_base() -> ScenarioCreate:
     return ScenarioCreate.model_validate({})
 
 
+SWEEP_RULES = ["give either values, or all three of start, stop and num (not values with any of them)"]
+STUDY_RULES = [
+    "the two swept fields (when there are two) differ",
+    "every generated point is a valid scenario: each swept value lies in its field's range and obeys the "
+    "scenario's rules with the base",
+]
+
+
 class SweepAxisCreate(BaseModel):
     """One swept field: either `values`, or `start`, `stop` and `num` (evenly spaced, both ends included)."""
 
     model_config = ConfigDict(
         extra="forbid",
         json_schema_extra={
+            "x-cross-field-rules": rules_schema(SWEEP_RULES),
             "examples": [
                 {"field": "seat_height_pct", "values": [70, 85, 100, 115, 130]},
                 {"field": "duration_s", "start": 1.0, "stop": 2.3, "num": 4},
-            ]
+            ],
         },
     )
 
@@ -111,13 +128,14 @@ class StudyCreate(BaseModel):
     model_config = ConfigDict(
         extra="forbid",
         json_schema_extra={
+            "x-cross-field-rules": rules_schema(STUDY_RULES + SCENARIO_RULES),
             "examples": [
                 {
                     "base": {"num_nodes": 50},
                     "sweep": [{"field": "seat_height_pct", "values": [70, 85, 100, 115, 130]}],
                     "label": "seat height",
                 }
-            ]
+            ],
         },
     )
 
@@ -158,6 +176,12 @@ class StudyCreate(BaseModel):
         if len(self.sweep) == 2 and self.sweep[0].field == self.sweep[1].field:
             raise ValueError(f"sweep: the two swept fields must differ, got {self.sweep[0].field} twice")
         return self
+
+
+SweepAxisCreate.__doc__ = (SweepAxisCreate.__doc__ or "") + rules_text(SWEEP_RULES)
+StudyCreate.__doc__ = (StudyCreate.__doc__ or "") + rules_text(
+    STUDY_RULES + ["the base obeys ScenarioCreate's"]
+)
 
 
 class SweepAxisPublic(BaseModel):
