@@ -99,7 +99,7 @@ def submit(conn: Redis, body: CapabilityCreate, settings: Settings, client: str)
         conn.set(store.capability_key(cid), json.dumps(definition))  # running: held, never evicted
         store.hold_handle(conn, store.capability_key(cid), time.time() + hold_s(body.max_probes, settings))
         return current
-    with admit(conn, client, settings, [cid]):
+    with admit(conn, client, settings, [cid], weights={cid: solves_charged(definition)}):
         try:
             _enqueue(conn, cid, definition, body.max_probes, settings, ttl)
         except Exception:
@@ -111,9 +111,21 @@ def submit(conn: Redis, body: CapabilityCreate, settings: Settings, client: str)
     return out
 
 
+def solves_charged(definition: dict[str, Any]) -> int:
+    """What admission charges a question (the rate and the client's cap): the solves it may make. Each probe is a
+    solve, an assisted probe (least_assistance) also solves its unassisted twin, and the evidence is one more (two
+    when assisted)."""
+    per_probe = 2 if definition["question"] == "least_assistance" else 1
+    return (int(definition["max_probes"]) + 1) * per_probe
+
+
 def job_timeout_s(max_probes: int, settings: Settings) -> int:
-    # every probe may use its whole limit, and its twin's (an assisted probe also solves the unassisted one)
-    return int(max_probes * 2 * probe_time_limit_s(settings) + settings.job_timeout_s)
+    """RQ's timeout of a question: its time budget (STS_CAPABILITY_TIME_BUDGET_S, after which no probe starts),
+    then one probe and its twin at their whole limit, then the margin every job has; never more than every probe
+    at its limit (the timeout before the budget)."""
+    limit = probe_time_limit_s(settings)
+    budget = settings.capability_time_budget_s + 2 * limit + settings.job_timeout_s
+    return int(min(budget, max_probes * 2 * limit + settings.job_timeout_s))
 
 
 def hold_s(max_probes: int, settings: Settings) -> float:
@@ -140,7 +152,12 @@ def _enqueue(
     limit = probe_time_limit_s(settings)
     Queue(settings.queue_name, connection=conn, serializer=JSONSerializer).enqueue_call(
         store.CAPABILITY_TASK,
-        kwargs={"capability_id": cid, "definition": definition, "probe_time_limit_s": limit},
+        kwargs={
+            "capability_id": cid,
+            "definition": definition,
+            "probe_time_limit_s": limit,
+            "time_budget_s": settings.capability_time_budget_s,
+        },
         timeout=job_timeout_s(max_probes, settings),
         result_ttl=settings.job_result_ttl_s,
         failure_ttl=settings.job_failure_ttl_s,

@@ -58,6 +58,9 @@ class Settings(BaseSettings):
         ge=0,
         description="jobs waiting (queued, deferred, scheduled) in the whole service; 0 = no cap",
     )
+    # A capability question's time budget (worker/capability.py): no probe starts after it (the answer is then
+    # uncertain, its remaining probes "not found within the budget"); the job's timeout follows from it.
+    capability_time_budget_s: float = Field(600.0, gt=0)
     # /health counts a worker live while its heartbeat is younger than this (the workers' STS_WORKER_TTL_S): a
     # registration that outlived its worker (killed, its record recreated) is shown as stale, not live.
     worker_ttl_s: int = Field(20, ge=1)

@@ -96,7 +96,10 @@ _ADMIT_LUA = """
 local rate, cap, cap_all = tonumber(ARGV[1]), tonumber(ARGV[2]), tonumber(ARGV[3])
 local hold_s, pending_ttl_s, job_prefix = tonumber(ARGV[4]), tonumber(ARGV[5]), ARGV[6]
 local reserve_min, reserve_fraction = tonumber(ARGV[7]), tonumber(ARGV[8])
-local first, n = 9, #ARGV - 8
+-- n jobs (the backlog counts jobs), u units (the rate and the client's cap count solves: a job that may make w
+-- solves comes as its id and the units id#2 .. id#w)
+local n, first = tonumber(ARGV[9]), 10
+local u = #ARGV - 9
 local t = redis.call('TIME')
 local now = tonumber(t[1]) + tonumber(t[2]) / 1e6
 -- memory: what is admitted cannot be evicted, so new work stops while Redis is within its reserve of maxmemory
@@ -117,14 +120,15 @@ if cap_all > 0 then
 end
 if rate > 0 then
   local used = tonumber(redis.call('GET', KEYS[5]) or '0')
-  if used + n > rate then return {2, used} end
+  if used + u > rate then return {2, used} end
 end
 if cap > 0 then
   local ended = {finished = true, failed = true, stopped = true, canceled = true}
   for _, m in ipairs(redis.call('ZRANGE', KEYS[6], 0, -1)) do
     -- a reserved id has no job yet (or an old ended one): it is being queued, not ended
-    if not redis.call('ZSCORE', KEYS[4], m) then
-      local st = redis.call('HGET', job_prefix .. m, 'status')
+    local jid = string.match(m, '^[^#]+')
+    if not redis.call('ZSCORE', KEYS[4], jid) then
+      local st = redis.call('HGET', job_prefix .. jid, 'status')
       if (not st) or ended[st] then redis.call('ZREM', KEYS[6], m) end
     end
   end
@@ -137,10 +141,12 @@ if cap > 0 then
   redis.call('EXPIRE', KEYS[6], pending_ttl_s)
 end
 if rate > 0 then
-  redis.call('INCRBY', KEYS[5], n)
+  redis.call('INCRBY', KEYS[5], u)
   redis.call('EXPIRE', KEYS[5], 61)
 end
-for i = first, #ARGV do redis.call('ZADD', KEYS[4], now + hold_s, ARGV[i]) end
+for i = first, #ARGV do
+  if not string.find(ARGV[i], '#', 1, true) then redis.call('ZADD', KEYS[4], now + hold_s, ARGV[i]) end
+end
 return {0}
 """
 # How long an admitted job may take to be queued before its reservation lapses (a request that died meanwhile).
@@ -169,7 +175,12 @@ class Admission:
 
 
 def admit(
-    conn: Redis, client: str, settings: Settings, ids: list[str], now: float | None = None
+    conn: Redis,
+    client: str,
+    settings: Settings,
+    ids: list[str],
+    now: float | None = None,
+    weights: dict[str, int] | None = None,
 ) -> Admission:
     """Admit work that creates the jobs `ids` for `client`, all or nothing, in one step (a Redis script), before
     anything is queued:
@@ -179,12 +190,22 @@ def admit(
     - 429 with Retry-After when the client's rate (STS_RATE_LIMIT_PER_MIN, counted per job) or its own jobs not
       yet ended (STS_CLIENT_MAX_QUEUED_JOBS) would pass their limits.
 
+    `weights`: the solves a job may make (a capability question's probes), each counted by the rate and the
+    client's cap (the backlog counts jobs); clipped to those limits, so that a heavy job is admitted alone.
+
     A refusal leaves no trace (nothing counted, nothing reserved). The answer holds the jobs' reservation: queue
     them inside `with admit(...):`."""
     ids = list(dict.fromkeys(ids))
     if not ids:
         return Admission(conn, [])
-    n = len(ids)
+    ceiling = min(
+        [x for x in (settings.rate_limit_per_min, settings.client_max_queued_jobs) if x > 0] or [10**6]
+    )
+    units: list[str] = []
+    for jid in ids:
+        w = max(1, min((weights or {}).get(jid, 1), ceiling))
+        units += [jid, *(f"{jid}#{k}" for k in range(2, w + 1))]
+    n = len(units)
     stamp = time.time() if now is None else now
     window, retry_rate = _window(stamp)
     q = Queue(settings.queue_name, connection=conn, serializer=JSONSerializer)
@@ -204,7 +225,7 @@ def admit(
     )
     hold: list[str | int] = [ADMISSION_HOLD_S, settings.job_timeout_s * 4, Job.redis_job_namespace_prefix]
     reserve = [store.RESERVE_MIN_BYTES, store.RESERVE_FRACTION]
-    args = [limit, cap, cap_all, *hold, *reserve, *ids]
+    args = [limit, cap, cap_all, *hold, *reserve, len(ids), *units]
     code, *found = (int(x) for x in cast("list[int]", script(keys=keys, args=args)))
     if code == 0:
         return Admission(conn, ids)
@@ -216,7 +237,7 @@ def admit(
             "Service unavailable",
             f"the queue and cache (Redis) are full: {used / 2**20:.1f} MiB used of {maxmemory / 2**20:.1f} MiB, "
             f"at most {(maxmemory - store.memory_reserve_bytes(maxmemory)) / 2**20:.1f} MiB before new work is "
-            f"refused (the rest is kept for the running work); this request adds {n}; nothing was queued; retry "
+            f"refused (the rest is kept for the running work); this request adds {len(ids)}; nothing was queued; retry "
             f"in {retry} s",
             slug="redis-full",
             headers={"Retry-After": str(retry)},
@@ -227,7 +248,8 @@ def admit(
     refusals = {
         1: (503, "Service busy", "busy", retry, f"the service has {found_n} solves waiting (at most {cap_all})"),
         2: (429, "Too many submissions", "rate-limited", retry_rate, f"at most {limit} new solves per minute per "
-            f"client (cache hits and GET requests are not limited)"),
+            f"client (cache hits and GET requests are not limited; a capability question counts the solves it may "
+            f"make)"),
         3: (429, "Too much queued work", "queue-cap", retry, f"this client has {found_n} solves queued or running "
             f"(at most {cap}); some must finish first"),
     }  # fmt: skip
@@ -235,7 +257,7 @@ def admit(
     raise Problem(
         status,
         title,
-        f"{why}; this request adds {n}; retry in {retry_after} s",
+        f"{why}; this request adds {len(ids) if code == 1 else n}; retry in {retry_after} s",
         slug=slug,
         headers={"Retry-After": str(retry_after)},
     )

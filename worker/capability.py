@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import logging
+import time
 from dataclasses import asdict
 from typing import Any
 
@@ -25,12 +26,27 @@ from worker.settings import WorkerSettings
 log = logging.getLogger(__name__)
 
 
-def cached_evaluate(conn: Any, settings: WorkerSettings, time_limit_s: float) -> capability.Evaluate:
-    """Probes through the service's cache; the seed handed on is (the solve id it is stored under, WarmSeed)."""
-    import time
+class Budget:
+    """A question's time budget (STS_CAPABILITY_TIME_BUDGET_S, sent by the API): once spent, no probe starts."""
 
+    def __init__(self, seconds: float | None) -> None:
+        self.seconds = seconds
+        self.deadline = None if seconds is None else time.monotonic() + seconds
+        self.refused = 0  # probes not started for want of budget
+
+    def left_s(self) -> float:
+        return float("inf") if self.deadline is None else self.deadline - time.monotonic()
+
+
+def cached_evaluate(
+    conn: Any, settings: WorkerSettings, time_limit_s: float, budget: Budget | None = None
+) -> capability.Evaluate:
+    """Probes through the service's cache; the seed handed on is (the solve id it is stored under, WarmSeed).
+    With `budget`, a probe that is not cached starts only while budget is left, and gets at most what is left."""
     from solver.api import WarmSeed, solve
     from solver.exceptions import SolveFailed
+
+    budget = budget or Budget(None)
 
     def evaluate(scenario: Scenario, seed: Any, *, unassisted_fails: bool = False) -> Outcome:
         t0 = time.perf_counter()
@@ -53,12 +69,23 @@ def cached_evaluate(conn: Any, settings: WorkerSettings, time_limit_s: float) ->
         if failure is not None:
             return Outcome(verdict_of(str(failure.get("kind"))), ids[-1], failure=failure, cached=True)
         target = ids[-1]
+        left = budget.left_s()
+        if left < 1.0:  # the question's budget is spent: the probe is not run (nor stored: it is no answer)
+            budget.refused += 1
+            spent = {
+                "kind": "timed_out",
+                "message": f"not started: the question's time budget of {budget.seconds:g} s was spent",
+                "solver_status": None,
+            }
+            return Outcome("not_found_in_budget", target, failure=spent)
+        limit = min(time_limit_s, left)
         try:
-            solution = solve(
-                scenario, time_limit_s=time_limit_s, seed=warm, unassisted_fails=unassisted_fails
-            )
+            solution = solve(scenario, time_limit_s=limit, seed=warm, unassisted_fails=unassisted_fails)
         except SolveFailed as exc:
-            store.write_failure(conn, target, exc.as_dict(), settings.failure_ttl_s)
+            if (
+                exc.kind != "timed_out" or limit >= time_limit_s
+            ):  # cut short by the budget: not the probe's answer
+                store.write_failure(conn, target, exc.as_dict(), settings.failure_ttl_s)
             return Outcome(
                 verdict_of(exc.kind), target, failure=exc.as_dict(), wall_s=time.perf_counter() - t0
             )
@@ -95,9 +122,13 @@ def answer(
 
 
 def run_capability(
-    capability_id: str, definition: dict[str, Any], probe_time_limit_s: float | None = None
+    capability_id: str,
+    definition: dict[str, Any],
+    probe_time_limit_s: float | None = None,
+    time_budget_s: float | None = None,
 ) -> dict[str, Any]:
-    """The job: answer the question, writing the probes so far to the progress key and the answer at the end."""
+    """The job: answer the question, writing the probes so far to the progress key and the answer at the end.
+    `time_budget_s`: no probe starts after it (the answer then says so under `budget`, and is uncertain)."""
     settings = WorkerSettings()
     job = get_current_job()
     if job is None:
@@ -116,8 +147,18 @@ def run_capability(
         body = {"probes_done": report["probes_done"], "probes_max": report["probes_max"], "probes": probes}
         conn.set(store.capability_progress_key(capability_id), store.dumps(body), ex=settings.progress_ttl_s)
 
-    out = answer(definition, cached_evaluate(conn, settings, limit), progress)
+    budget = Budget(time_budget_s)
+    started = time.monotonic()
+    out = answer(definition, cached_evaluate(conn, settings, limit, budget), progress)
     out["id"] = capability_id
+    out["budget"] = {
+        "time_budget_s": time_budget_s,
+        "spent_s": round(time.monotonic() - started, 3),
+        "probes_not_started": budget.refused,
+        "exhausted": budget.refused > 0,
+    }
+    if budget.refused:
+        out["certain"] = False
     ttl = settings.result_ttl_s or None
     conn.set(store.capability_result_key(capability_id), store.dumps(out), ex=ttl)
     # the question's definition was held (no TTL) while it ran: now it is kept like its answer

@@ -340,6 +340,10 @@ def prepare_solver(settings: WorkerSettings) -> float:
             )
         except SolveFailed as exc:  # a warm-up only; the worker serves anyway
             log.warning("warm-up solve failed: %s", exc)
+        except (
+            ValueError
+        ) as exc:  # the default scenario at this node count is refused (a grid rule): serve anyway
+            log.warning("warm-up solve skipped: %s", exc)
     return time.perf_counter() - t0
 
 

@@ -61,7 +61,7 @@ def test_workers_outlive_a_full_redis_and_health_says_degraded(procs: Procs) -> 
         while int(conn.info("memory")["used_memory"]) < 10.5 * 2**20:  # past 12 MiB - the 2 MiB reserve
             conn.set(f"filler:reserve:{i}", "x" * 100_000)
             i += 1
-        resp = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 1.9})
+        resp = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 1.35})
         assert resp.status_code == 503, resp.text
         assert resp.headers["content-type"] == "application/problem+json" and resp.headers["Retry-After"]
         assert resp.json()["type"].endswith("/redis-full") and "MiB" in resp.json()["detail"]
@@ -88,7 +88,7 @@ def test_workers_outlive_a_full_redis_and_health_says_degraded(procs: Procs) -> 
             lambda: (h := _health(client))["workers"]["live"] == 2 and h, "workers did not rejoin", 40
         )
         assert health["status"] == "ok", health
-        sid = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 1.95}).json()["id"]
+        sid = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 1.45}).json()["id"]
         # taken and run to its end by a worker (what the solver answers is not this test's matter)
         assert poll_until_done(client, sid, 120)["status"] in ("finished", "failed")
         assert store.runs(conn, sid) == 1 and 0 < conn.ttl(store.runs_key(sid))

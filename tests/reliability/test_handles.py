@@ -21,11 +21,15 @@ from worker.settings import WorkerSettings
 pytestmark = pytest.mark.slow
 LIMIT_MB = 24
 STUDY = {
-    "base": {"num_nodes": 20},
+    "base": {"num_nodes": 20, "duration_s": 1.5},
     "sweep": [{"field": "duration_s", "values": [1.4, 1.6]}],
     "warm_start": False,
 }
-QUESTION = {"question": "lowest_seat", "base": {"num_nodes": 20, "knee_strength_pct": 33}, "max_probes": 3}
+QUESTION = {
+    "question": "lowest_seat",
+    "base": {"num_nodes": 20, "duration_s": 1.5, "knee_strength_pct": 33},
+    "max_probes": 3,
+}
 
 
 def test_handles_in_use_are_never_evicted_and_get_their_ttl_when_their_work_ends(procs: Procs) -> None:
@@ -34,7 +38,8 @@ def test_handles_in_use_are_never_evicted_and_get_their_ttl_when_their_work_ends
     with httpx.Client(base_url=procs.api(r.url, STS_CLIENT_MAX_QUEUED_JOBS="0"), timeout=10) as client:
         study = client.post("/api/v1/studies", json=STUDY)
         question = client.post("/api/v1/capabilities", json=QUESTION)
-        assert study.status_code == question.status_code == 202, (study.text, question.text)
+        assert study.status_code == 202, study.text[:1500]
+        assert question.status_code == 202, question.text[:1500]
         study_id, cid = study.json()["id"], question.json()["id"]
         assert conn.ttl(study_key(study_id)) == -1 and conn.ttl(store.capability_key(cid)) == -1  # held
         # results as the workers store them (with their TTL), 100 kB each: 3 x the memory limit

@@ -66,8 +66,11 @@ def test_a_refused_capability_question_leaves_no_definition_behind(procs: Procs)
     r = procs.redis()
     conn = r.client()
     base = procs.api(r.url, STS_RATE_LIMIT_PER_MIN="1")
-    first = {"question": "lowest_seat", "base": {"num_nodes": 20, "knee_strength_pct": 40}}
-    second = {"question": "lowest_seat", "base": {"num_nodes": 20, "knee_strength_pct": 41}}
+    first = {"question": "lowest_seat", "base": {"num_nodes": 20, "duration_s": 1.5, "knee_strength_pct": 40}}
+    second = {
+        "question": "lowest_seat",
+        "base": {"num_nodes": 20, "duration_s": 1.5, "knee_strength_pct": 41},
+    }
     refused_id = capability_id(CapabilityCreate.model_validate(second).definition())
     with httpx.Client(base_url=base, timeout=10) as client:
         assert client.post("/api/v1/capabilities", json=first).status_code == 202

@@ -93,7 +93,7 @@ def test_a_paused_worker_whose_registration_lapsed_registers_again_on_resuming(p
             )
             time.sleep(0.2)
         assert [x.pid for x in Worker.all(connection=conn)] == [w.pid]
-        sid = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 1.75}).json()["id"]
+        sid = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 1.45}).json()["id"]
         assert poll_until_done(client, sid, 180)["status"] in ("finished", "failed")
         job = Job.fetch(sid, connection=conn, serializer=JSONSerializer)
         assert job.worker_name == before.name  # the same worker, listed again, took it

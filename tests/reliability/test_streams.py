@@ -31,7 +31,8 @@ def test_streams_are_capped_per_client_and_in_all_and_a_closed_one_frees_its_pla
     r = procs.redis()
     base = procs.api(r.url, STS_API_KEYS="k1,k2", STS_SSE_MAX_PER_CLIENT="2", STS_SSE_MAX_TOTAL="3")
     with httpx.Client(base_url=base, timeout=10) as client:
-        sid = client.post("/api/v1/solves", json={"num_nodes": 20}, headers={"X-API-Key": "k1"}).json()["id"]
+        scenario = {"num_nodes": 20, "duration_s": 1.5}
+        sid = client.post("/api/v1/solves", json=scenario, headers={"X-API-Key": "k1"}).json()["id"]
         with ExitStack() as open_streams:
             first = open_streams.enter_context(_stream(client, sid, "k1"))
             second = open_streams.enter_context(_stream(client, sid, "k1"))

@@ -1,0 +1,68 @@
+"""A capability question is admitted and charged by the solves it may make, and keeps to a stated time budget
+(issue 25): it counts max_probes + 1 solves (doubled for least_assistance: each assisted probe also solves its
+unassisted twin) against the client's rate and cap, and no probe starts after STS_CAPABILITY_TIME_BUDGET_S (the
+answer then says so and is uncertain; RQ's timeout follows from the budget). Real redis-server, API and worker."""
+
+from __future__ import annotations
+
+import httpx
+import pytest
+from rq.job import Job
+from rq.serializers import JSONSerializer
+
+from tests.support.polling import wait_capability
+from tests.support.processes import Procs
+
+
+def _ask(client: httpx.Client, question: str, strength: float, probes: int) -> httpx.Response:
+    body = {
+        "question": question,
+        "base": {"num_nodes": 20, "duration_s": 1.5, "knee_strength_pct": strength},
+        "max_probes": probes,
+    }
+    return client.post("/api/v1/capabilities", json=body)
+
+
+def test_a_question_is_charged_the_solves_it_may_make(procs: Procs) -> None:
+    r = procs.redis()
+    with httpx.Client(base_url=procs.api(r.url, STS_RATE_LIMIT_PER_MIN="14"), timeout=10) as client:
+        assert _ask(client, "lowest_seat", 41, 3).status_code == 202  # 3 probes + the evidence: 4
+        assert _ask(client, "least_assistance", 42, 4).status_code == 202  # (4 + 1) x 2: 10, 14 in all
+        refused = _ask(client, "lowest_seat", 43, 3)
+        assert refused.status_code == 429, refused.text
+        assert (
+            refused.headers["content-type"] == "application/problem+json" and refused.headers["Retry-After"]
+        )
+        assert "this request adds 4" in refused.json()["detail"], refused.json()
+        solve = {"num_nodes": 20, "duration_s": 1.5}
+        assert client.post("/api/v1/solves", json=solve).status_code == 429  # the minute is spent
+    # a question heavier than the whole limit is charged the limit: admitted alone, never refused for ever
+    r2 = procs.redis(name="redis-2")
+    with httpx.Client(base_url=procs.api(r2.url, STS_RATE_LIMIT_PER_MIN="5"), timeout=10) as client:
+        assert _ask(client, "least_assistance", 44, 20).status_code == 202
+        assert client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 1.5}).status_code == 429
+
+
+@pytest.mark.slow
+def test_a_question_keeps_to_its_time_budget(procs: Procs) -> None:
+    r = procs.redis()
+    conn = r.client()
+    procs.worker(r.url, prepare_nodes=None)
+    with httpx.Client(base_url=procs.api(r.url, STS_CAPABILITY_TIME_BUDGET_S="0.5"), timeout=10) as client:
+        resp = _ask(client, "lowest_seat", 30, 12)
+        assert resp.status_code == 202, resp.text
+        cid = resp.json()["id"]
+        job = Job.fetch(cid, connection=conn, serializer=JSONSerializer)
+        assert (
+            job.timeout is not None and job.timeout <= 1 + 2 * 120 + 900
+        )  # the budget's, not 12 x 2 x 120 + 900
+        body = wait_capability(client, cid, 300)[-1]
+        assert body["status"] == "finished", body
+        result = body["result"]
+        # 0.5 s: less than a probe needs to start (1 s), so no probe that is not cached starts
+        assert result["budget"]["time_budget_s"] == 0.5 and result["budget"]["exhausted"] is True, result[
+            "budget"
+        ]
+        assert result["budget"]["probes_not_started"] >= 1 and result["certain"] is False
+        assert result["budget"]["spent_s"] < 5
+        assert all(p["verdict"] == "not_found_in_budget" for p in result["probes"]), result["probes"]
