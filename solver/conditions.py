@@ -15,6 +15,7 @@ The person's torque is u - d (profile) or (1 - a) u (share); the bounds of a pla
 
 from __future__ import annotations
 
+import dataclasses
 from collections import OrderedDict
 from dataclasses import dataclass
 from functools import cache
@@ -26,8 +27,8 @@ from solver.body import FLOOR_FRICTION, JOINTS, N_LINKS, SEAT_FRICTION, Body, Fo
 from solver.dynamics import LAYOUT, SEAT_ALPHA_PER_M, SEAT_BETA_NS_M, body_params, continuous_functions
 from solver.problem import ABS_TO_ANAT, ANAT_TO_ABS, U_SCALE_NM, ParameterViews, VariableViews
 from solver.scenario import Scenario
+from solver.settings import SETTINGS
 from solver.strength import measured_bounds
-from solver.version import SOLVER_SETTINGS
 
 DEG = np.pi / 180.0
 
@@ -50,7 +51,7 @@ EXTENSOR_SIGN = np.array([-1.0, 1.0, -1.0, -1.0, -1.0, -1.0])
 ANGLE_LOWER_DEG = np.array([-30.0, -5.0, -20.0, -30.0, -25.0, -60.0])
 ANGLE_UPPER_DEG = np.array([45.0, 150.0, 140.0, 60.0, 45.0, 60.0])
 
-WEIGHT_TORQUE_RATE_S2 = float(SOLVER_SETTINGS["torque_rate_weight_s2"])  # type: ignore[arg-type]
+WEIGHT_TORQUE_RATE_S2 = SETTINGS.torque_rate_weight_s2
 COST_SCALE = 1.0e4  # J is of order (100 N m)^2 s
 
 
@@ -79,6 +80,14 @@ class Conditions:
     rate_weight: float = WEIGHT_TORQUE_RATE_S2
     knee_weight: float | None = None  # None: the scenario's knee_effort_weight
     foot: Foot | None = None  # None: the scenario's (foot_for)
+    # each node's time, % of the movement, where a profile device is sampled (None: a uniform grid); the
+    # two-phase grid's nodes move with the seat-off (solver/solve.py samples the profile at its optimum's)
+    node_pct: np.ndarray | None = None
+
+    def at_node_pct(self, pct: np.ndarray) -> Conditions:
+        """The same conditions with a profile device sampled at these node times (bounds moved with it)."""
+        lbx, ubx = _bounds(self.scenario, self.q_start, self.q_end, self.u_start, self.u_end, pct)
+        return dataclasses.replace(self, lbx=lbx, ubx=ubx, node_pct=np.asarray(pct, dtype=float))
 
     @property
     def base_of_support(self) -> Foot:
@@ -107,7 +116,7 @@ class Conditions:
 
     def device(self) -> np.ndarray:
         """d: a profile device's torque per node, (N+1, 6), N m in the sign of u (zeros without a device)."""
-        return device_torques(self.scenario)
+        return device_torques(self.scenario, self.node_pct)
 
     def nlp_params(self, eps: float, seat_on: float = 1.0) -> np.ndarray:
         """The NLP's parameter vector, [LAYOUT params; vec(D)]. Point-wise functions take `params` alone."""
@@ -262,13 +271,15 @@ def node_pct(scenario: Scenario) -> np.ndarray:
     return np.linspace(0.0, 100.0, scenario.num_nodes + 1)
 
 
-def profile_at_nodes(scenario: Scenario) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def profile_at_nodes(
+    scenario: Scenario, pct: np.ndarray | None = None
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Per profiled joint, (as asked, as applied) at the nodes, extensor positive, N m: linear between the points,
     the end values held outside them (np.interp's rule), then clipped to +-limit_Nm."""
     out: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     if scenario.assist_profile is None:
         return out
-    pct = node_pct(scenario)
+    pct = node_pct(scenario) if pct is None else pct
     for joint, profile in scenario.assist_profile.joints().items():
         xs, ys = np.array(profile.points).T
         asked = np.interp(pct, xs, ys)
@@ -276,10 +287,10 @@ def profile_at_nodes(scenario: Scenario) -> dict[str, tuple[np.ndarray, np.ndarr
     return out
 
 
-def device_torques(scenario: Scenario) -> np.ndarray:
+def device_torques(scenario: Scenario, pct: np.ndarray | None = None) -> np.ndarray:
     """d: the profile device's torque at every node, (N+1, 6), N m in the sign of u (zeros without one)."""
     d = np.zeros((scenario.num_nodes + 1, N_LINKS))
-    for joint, (_, applied) in profile_at_nodes(scenario).items():
+    for joint, (_, applied) in profile_at_nodes(scenario, pct).items():
         i = JOINTS.index(joint)
         d[:, i] = EXTENSOR_SIGN[i] * applied
     return d
@@ -301,20 +312,25 @@ def torque_bounds(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
     return lower / person, upper / person
 
 
-def torque_bound_grid(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+def torque_bound_grid(scenario: Scenario, pct: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Per-node bounds on u, (N+1, 6): the person's torque u - d_k within the person's bounds, so
     u_k in [lo + d_k, hi + d_k] (the start and end nodes are fixed separately, in `_bounds`)."""
     lo, hi = torque_bounds(scenario)
-    d = device_torques(scenario)
+    d = device_torques(scenario, pct)
     return lo + d, hi + d
 
 
 def _bounds(
-    scenario: Scenario, q_start: np.ndarray, q_end: np.ndarray, u_start: np.ndarray, u_end: np.ndarray
+    scenario: Scenario,
+    q_start: np.ndarray,
+    q_end: np.ndarray,
+    u_start: np.ndarray,
+    u_end: np.ndarray,
+    pct: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     n = scenario.num_nodes
     views = VariableViews(n)
-    u_lo_grid, u_hi_grid = torque_bound_grid(scenario)
+    u_lo_grid, u_hi_grid = torque_bound_grid(scenario, pct)
     r_lo = np.tile(ANGLE_LOWER_DEG * DEG, (n + 1, 1))
     r_hi = np.tile(ANGLE_UPPER_DEG * DEG, (n + 1, 1))
     # A start pose beyond the angle bounds is still the start: widen the bounds to it rather than fail.

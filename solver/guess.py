@@ -1,9 +1,8 @@
 """Initial guesses: the thighs held on the seat for a share of the movement, then a smooth rise, with a
 trunk bump.
 
-The objective is nearly flat in the seat-off time, with ripples (model.md): guesses that place seat-off at
-different times let the multi-start find the lowest ripple. Each start is named; the names enter the cache
-key.
+The two-phase solve (solver/solve.py) starts from one of these, seated for a share of the movement; the guess
+is made on a uniform grid and moved onto the phases' nodes there.
 
 | symbol  | meaning                                                     | unit |
 |---------|-------------------------------------------------------------|------|
@@ -20,7 +19,6 @@ import numpy as np
 
 from solver.conditions import DEG, Conditions, anatomical, static_torques, torque_bound_grid
 from solver.problem import VariableViews
-from solver.version import SOLVER_SETTINGS
 
 
 @dataclass(frozen=True)
@@ -28,22 +26,6 @@ class Start:
     name: str
     hold_share: float
     trunk_peak_deg: float
-
-
-# A trunk bump below this hold reaches 30 deg, from it on 45 deg (an early rise has less time to lean).
-EARLY_HOLD_PCT = 20
-
-
-def start_named(pct: int) -> Start:
-    """The start that holds the thighs seated for pct % of the movement; its name is hold<pct, 2 digits>."""
-    return Start(f"hold{pct:02d}", pct / 100.0, 30.0 if pct < EARLY_HOLD_PCT else 45.0)
-
-
-# The scan: seat-off placed from early to late (solver/version.py holds the list, which enters the cache key).
-STARTS: dict[str, Start] = {
-    s.name: s
-    for s in map(start_named, SOLVER_SETTINGS["start_holds_pct"])  # type: ignore[call-overload]
-}
 
 
 def _smoothstep(x: np.ndarray) -> np.ndarray:
@@ -75,19 +57,3 @@ def guess(cond: Conditions, start: Start, eps: float) -> np.ndarray:
     )
     u[0], u[-1] = cond.u_start, cond.u_end
     return VariableViews(n).join(anatomical(q), u)
-
-
-# The seat-off share a transferred optimum is taken to rise at when its own is unknown.
-TRANSFER_HOLD_SHARE = 0.35
-
-
-def transfer(
-    w: np.ndarray, source: Conditions, target: Conditions, hold_share: float, eps: float
-) -> np.ndarray:
-    """An optimum of the source scenario moved to the target one (same grid): the difference of the two
-    scenarios' guesses with the same seat-off added to it. The boundary poses and torques then match the
-    target's, and the inner nodes move with them, in proportion to the rise; a seed left as it was must first
-    repair its fixed ends, which took IPOPT 108 iterations where the moved seed took 19 (docs/decisions.md)."""
-    start = Start("transfer", hold_share, 45.0)
-    # the difference first: a point moved to its own scenario stays exactly itself
-    return np.asarray(w) + (guess(target, start, eps) - guess(source, start, eps))

@@ -1,30 +1,30 @@
 """The IPOPT interface: the options passed to it, its iteration callback, and the instances prepared once per
-node count (cold, warm and retry), reported from what was passed.
+node count (cold and warm), reported from what was passed.
 
-The options' tolerance comes from solver/version.py's SOLVER_SETTINGS (it changes results, so it is hashed with
-the scenario); the rest is fixed here.
+The options that change results (tolerance, iteration cap, initial barrier parameters) come from
+solver/settings.py's SETTINGS, which enters every scenario id; the rest is fixed here.
 """
 
 from __future__ import annotations
 
 import glob
+import hashlib
 import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from solver.codegen import compiler_available, ensure_compiled, library_path, nlp_options
-from solver.problem import BuiltProblem, build_problem
-from solver.version import SOLVER_SETTINGS
+from solver import codegen, dynamics, phased, phased_derivatives, problem
+from solver.phased import PhasedProblem, build_phased, seated_intervals
+from solver.settings import SETTINGS
 
 ProgressFn = Callable[[dict[str, Any]], None]
 
-TOLERANCE = float(SOLVER_SETTINGS["tol"])  # type: ignore[arg-type]
-MAX_ITER = 800
 # IPOPT's own wall-time cap, a backstop behind the per-solve deadline of the iteration callback.
 IPOPT_WALL_CAP_S = 3600.0
 
@@ -32,24 +32,25 @@ _BASE_OPTIONS: dict[str, Any] = {
     "print_time": False,
     "ipopt.print_level": 0,
     "ipopt.sb": "yes",
-    "ipopt.tol": TOLERANCE,
-    "ipopt.max_iter": MAX_ITER,
+    "ipopt.tol": SETTINGS.tol,
+    "ipopt.max_iter": SETTINGS.max_iter,
     "ipopt.linear_solver": "mumps",
     # MUMPS scaling off: about 30 % faster on this problem with the same iterates (model.md).
     "ipopt.mumps_scaling": 0,
     "ipopt.mumps_permuting_scaling": 0,
 }
-# Per instance, on top of the base: "retry" is the cold start's second rung (a smaller initial barrier
-# parameter), "warm" starts from a given primal-dual point.
+# Per instance, on top of the base: "cold" starts from a guess, "warm" from a coarser optimum or a seed (primal
+# only: the phases' multipliers do not carry over between grids).
 _INSTANCE_OPTIONS: dict[str, dict[str, Any]] = {
-    "cold": {},
-    "warm": {
+    "cold": {"ipopt.mu_init": SETTINGS.cold_mu_init},
+    "warm": {"ipopt.mu_init": SETTINGS.warm_mu_init},
+    # a re-solve from an optimum with its multipliers, for a nearby parameter (solver/sensitivity.py)
+    "resolve": {
         "ipopt.warm_start_init_point": "yes",
         "ipopt.warm_start_bound_push": 1e-9,
         "ipopt.warm_start_mult_bound_push": 1e-9,
         "ipopt.mu_init": 1e-5,
     },
-    "retry": {"ipopt.mu_init": 1e-2},
 }
 INSTANCES = tuple(_INSTANCE_OPTIONS)
 
@@ -111,9 +112,9 @@ class IterationListener(ca.Callback):
 
 @dataclass
 class Prepared:
-    """What is built once per node count: the problem and its IPOPT instances by kind (INSTANCES)."""
+    """What is built once per node count: the two-phase problem and its IPOPT instances by kind (INSTANCES)."""
 
-    problem: BuiltProblem
+    problem: PhasedProblem
     instances: dict[str, ca.Function]
     listener: IterationListener
     compiled: bool
@@ -124,19 +125,35 @@ class Prepared:
 _PREPARED: dict[int, Prepared] = {}
 
 
+def library_path(prob: PhasedProblem) -> Path:
+    """The compiled NLP of this grid; the name covers every source the generated code depends on."""
+    h = hashlib.sha256()
+    for module in (phased, phased_derivatives, dynamics, problem):
+        h.update(Path(module.__file__ or "").read_bytes())
+    h.update(ca.CasadiMeta.version().encode())
+    h.update(" ".join(codegen.COMPILER_FLAGS).encode())
+    h.update(f"{prob.num_intervals}/{prob.seated}".encode())
+    return codegen.cache_dir() / f"sts_phased_N{prob.num_intervals}_{h.hexdigest()[:16]}.so"
+
+
 def prepare_grid(num_nodes: int, progress: ProgressFn | None = None) -> Prepared:
-    """Build (or load the compiled) NLP for this node count; cached for the life of the process."""
+    """Build (or load the compiled) two-phase NLP for this node count; cached for the life of the process."""
     if num_nodes in _PREPARED:
         return _PREPARED[num_nodes]
     t0 = time.perf_counter()
-    built = build_problem(num_nodes)
-    if progress is not None and not library_path(num_nodes).exists() and compiler_available():
-        progress({"activity": "compiling", "num_nodes": num_nodes, "iteration": 0})
-    library = ensure_compiled(num_nodes)
-    source: Any = str(library) if library is not None else built.nlp
-    extra = {} if library is not None else nlp_options(built)
+    built = build_phased(num_nodes, seated_intervals(num_nodes, SETTINGS.seated_share))
+    source: Any = built.nlp
+    extra: dict[str, Any] = {}
+    if codegen.compiler_available():
+        target = library_path(built)
+        if not target.exists() and progress is not None:
+            progress({"activity": "compiling", "num_nodes": num_nodes, "iteration": 0})
+        codegen.compile_nlp(target, lambda: (built.nlp, phased_derivatives.nlp_options(built)))
+        source = str(target)
+    else:
+        extra = phased_derivatives.nlp_options(built)
     listener = IterationListener(
-        f"listener{num_nodes}", built.views.size, built.num_constraints, built.nlp["p"].numel()
+        f"listener{num_nodes}", built.views.size, built.rows.size, built.nlp["p"].numel()
     )
     base = dict(
         _BASE_OPTIONS, **{"ipopt.max_wall_time": IPOPT_WALL_CAP_S, "iteration_callback": listener}, **extra
@@ -145,13 +162,15 @@ def prepare_grid(num_nodes: int, progress: ProgressFn | None = None) -> Prepared
     instances = {
         kind: ca.nlpsol(f"sts_{kind}_{num_nodes}", "ipopt", source, options[kind]) for kind in INSTANCES
     }
-    prepared = Prepared(built, instances, listener, library is not None, time.perf_counter() - t0, options)
+    prepared = Prepared(
+        built, instances, listener, isinstance(source, str), time.perf_counter() - t0, options
+    )
     _PREPARED[num_nodes] = prepared
     return prepared
 
 
 def ipopt_settings(num_nodes: int) -> dict[str, dict[str, Any]]:
-    """The IPOPT options each instance (cold, warm, retry) was created with: what was used, not a copy."""
+    """The IPOPT options each instance (cold, warm) was created with: what was used, not a copy."""
     prepared = prepare_grid(num_nodes)
     return {
         kind: {k.removeprefix("ipopt."): v for k, v in opts.items() if k.startswith("ipopt.")}

@@ -185,11 +185,14 @@ class PhaseEvent(_Frozen):
 
 
 class Phases(_Frozen):
-    """Phase events (model.md): seat-off, maximum ankle dorsiflexion after it, end of hip extension."""
+    """Phase events (docs/model.md): seat-off (the switch between the seated and the standing-up phase of the
+    NLP), maximum ankle dorsiflexion after it, end of hip extension."""
 
     seat_off: PhaseEvent
     max_dorsiflexion: PhaseEvent
     end_of_extension: PhaseEvent
+    seat_force_after_seat_off_max_N: float = 0.0
+    """the largest vertical seat force after seat-off, N, upward: the model switches the seat off there, so 0"""
 
 
 class JointPeaks(_Frozen):

@@ -55,6 +55,7 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
+from solver.settings import SETTINGS
 from solver.strength import STRENGTH_FIELDS, STRENGTH_RANGES
 from solver.version import MODEL_VERSION, SOLVER_SETTINGS
 
@@ -77,6 +78,13 @@ RANGES: dict[str, tuple[float, float, str, float | int | None]] = {
     "assist_hip_pct": (0.0, 80.0, "%", 0.0),
 }
 LABEL_MAX_CHARS = 80
+
+
+def fewest_nodes(duration_s: float) -> int:
+    """The grid rule: the smallest num_nodes whose uniform step duration_s / num_nodes is at most
+    SETTINGS.max_step_s (the independent inverse dynamics agrees within 2 % RMS there: docs/decisions.md)."""
+    return max(int(RANGES["num_nodes"][0]), math.ceil(duration_s / SETTINGS.max_step_s - 1e-9))
+
 
 # The model variants (model.md, "Model 2.0"): the name a client sends -> what it means, for messages and docs.
 MODEL_VARIANTS: dict[str, str] = {
@@ -530,6 +538,17 @@ class Scenario(BaseModel):
         if (self.body_mass_kg is None) != (self.body_height_m is None):
             object.__setattr__(self, "body_mass_kg", self.body_mass_kg or PAPER_SUBJECT_MASS_KG)
             object.__setattr__(self, "body_height_m", self.body_height_m or PAPER_SUBJECT_HEIGHT_M)
+        return self
+
+    @model_validator(mode="after")
+    def _grid_resolves_the_body(self) -> Scenario:
+        fewest = fewest_nodes(self.duration_s)
+        if self.num_nodes < fewest:
+            raise ValueError(
+                f"num_nodes = {self.num_nodes} is too coarse for duration_s = {_fmt(self.duration_s)}: a step of "
+                f"{1000 * self.duration_s / self.num_nodes:.0f} ms; the grid's step may be at most "
+                f"{1000 * SETTINGS.max_step_s:.0f} ms, so at least {fewest} nodes for this duration"
+            )
         return self
 
     @model_validator(mode="after")

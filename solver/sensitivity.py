@@ -29,8 +29,10 @@ from solver.body import JOINTS, LINKS, Body
 from solver.conditions import Conditions, conditions_for
 from solver.ipopt import prepare_grid
 from solver.result import Stage
-from solver.solution import SEAT_OFF_SHARE_OF_BW, Solution
-from solver.strategy import CONTACT_WIDTHS_M, RawSolution, StartRun
+from solver.run import RawSolution, StartRun
+from solver.settings import SETTINGS
+from solver.solution import Solution
+from solver.solve import bounds
 
 DELTA = 0.005  # relative step of the central differences
 NLP_STEP = 1e-4  # relative step for differentiating the conditions and the outputs along the NLP direction
@@ -99,22 +101,15 @@ def _model_of(cond: Conditions) -> dict[str, float]:
 
 
 def outputs(sol: Solution) -> dict[str, float]:
-    """Peak |torque| per joint, peak vertical GRF and seat-off time (interpolated between nodes)."""
+    """Peak |torque| per joint, peak vertical GRF and seat-off time (the phase switch, a decision of the NLP)."""
     out = {f"peak_torque_Nm:{j}": float(np.abs(sol.torque[:, JOINTS.index(j)]).max()) for j in OUTPUT_JOINTS}
     out["peak_grf_N"] = float(sol.grf[:, 1].max())
-    fy, limit = sol.seat[:, 1], SEAT_OFF_SHARE_OF_BW * sol.weight_N
-    below = np.nonzero(fy[1:] < limit)[0]
-    if below.size:
-        k = int(below[0]) + 1
-        frac = (fy[k - 1] - limit) / (fy[k - 1] - fy[k])
-        out["seat_off_s"] = float(sol.time_s[k - 1] + frac * (sol.time_s[k] - sol.time_s[k - 1]))
-    else:
-        out["seat_off_s"] = float("nan")
+    out["seat_off_s"] = float(sol.time_s[sol.seated_intervals])
     return out
 
 
 def _solution_at(base: Solution, cond: Conditions, w: np.ndarray) -> Solution:
-    eps = CONTACT_WIDTHS_M[-1]
+    eps = SETTINGS.contact_width_m
     stage = Stage(
         start="sensitivity",
         contact_width_m=eps,
@@ -132,7 +127,7 @@ def _solution_at(base: Solution, cond: Conditions, w: np.ndarray) -> Solution:
 def _conditions(base: Solution, param: Parameter, factor: float) -> Conditions:
     cond = base.raw.conditions
     body, model = param.scaled(cond.body, _model_of(cond), factor)
-    return conditions_for(base.scenario, CONTACT_WIDTHS_M[-1], body=body, **model)
+    return conditions_for(base.scenario, SETTINGS.contact_width_m, body=body, **model)
 
 
 def _normalize(dy: dict[str, float], y: dict[str, float], rel_step: float) -> dict[str, float]:
@@ -141,27 +136,28 @@ def _normalize(dy: dict[str, float], y: dict[str, float], rel_step: float) -> di
 
 def by_differences(sol: Solution, params: list[Parameter] | None = None) -> dict[str, dict[str, float]]:
     prepared = prepare_grid(sol.scenario.num_nodes)
-    lbg, ubg = prepared.problem.constraint_bounds(sol.scenario.balanced)
     run = sol.raw.chosen
     assert run.lam_x is not None and run.lam_g is not None
     y0 = outputs(sol)
-    eps = CONTACT_WIDTHS_M[-1]
+    eps = SETTINGS.contact_width_m
     result = {}
+    resolve = prepared.instances["resolve"]
     for param in params or parameters():
         ys: list[dict[str, float]] = []
         for factor in (1 + DELTA, 1 - DELTA):
             cond = _conditions(sol, param, factor)
-            out = prepared.instances["warm"](
+            lbx, ubx, lbg, ubg = bounds(cond, prepared.problem)
+            out = resolve(
                 x0=run.w,
                 lam_x0=run.lam_x,
                 lam_g0=run.lam_g,
                 p=cond.nlp_params(eps),
-                lbx=cond.lbx,
-                ubx=cond.ubx,
+                lbx=lbx,
+                ubx=ubx,
                 lbg=lbg,
                 ubg=ubg,
             )
-            if not prepared.instances["warm"].stats()["success"]:
+            if not resolve.stats()["success"]:
                 ys = []
                 break
             ys.append(outputs(_solution_at(sol, cond, np.asarray(out["x"]).ravel())))
@@ -185,17 +181,19 @@ def by_nlp(sol: Solution, params: list[Parameter] | None = None) -> dict[str, di
     assert run.lam_x is not None and run.lam_g is not None
     w, lam_g, lam_x = run.w, run.lam_g, run.lam_x
     cond0 = sol.raw.conditions
-    eps = CONTACT_WIDTHS_M[-1]
+    eps = SETTINGS.contact_width_m
     p0 = cond0.nlp_params(eps)
-    lbg, ubg = prepared.problem.constraint_bounds(sol.scenario.balanced)
+    lbx0, ubx0, lbg, ubg = bounds(cond0, prepared.problem)
     h_triu = np.asarray(hess_fn(w, p0, 1.0, lam_g).full())
     hess = h_triu + h_triu.T - np.diag(np.diag(h_triu))
     jac = np.asarray(jac_fn(w, p0)[1].full())
-    # active set: fixed variables and bounds with a multiplier; the equality (DEL) rows, active inequality rows
-    scale = max(np.abs(lam_x).max(), 1.0)
-    fixed = (cond0.lbx == cond0.ubx) | (np.abs(lam_x) > 1e-6 * scale)
+    # active set: fixed variables and bounds, the equality rows (DEL, steps) and the active inequality rows. At
+    # an interior point's optimum slack * multiplier is about IPOPT's barrier parameter for every bound: a bound
+    # is active where its multiplier exceeds its slack (inactive ones have tiny multipliers and large slacks).
+    g0 = np.asarray(grad_fn(w, p0, 1.0, lam_g)[1]).ravel()
+    fixed = (lbx0 == ubx0) | (np.abs(lam_x) > np.minimum(np.abs(w - lbx0), np.abs(w - ubx0)))
     free = ~fixed
-    rows = (lbg == ubg) | (np.abs(lam_g) > 1e-6 * max(np.abs(lam_g).max(), 1.0))
+    rows = (lbg == ubg) | (np.abs(lam_g) > np.minimum(np.abs(g0 - lbg), np.abs(g0 - ubg)))
     ja = jac[rows]
     nf, na = int(free.sum()), int(rows.sum())
     kkt = np.zeros((nf + na, nf + na))
@@ -217,13 +215,19 @@ def by_nlp(sol: Solution, params: list[Parameter] | None = None) -> dict[str, di
         gl_m, g_m = grad_and_g(p0 - dp)
         dw = np.zeros_like(w)
         # fixed variables move with their bounds (start and end poses, torques); active bounds stay put
-        moving = cond0.lbx == cond0.ubx
-        dw[moving] = ((plus.lbx - minus.lbx) / 2)[moving]
+        lbx_p, _, lbg_p, ubg_p = bounds(plus, prepared.problem)
+        lbx_m, _, lbg_m, ubg_m = bounds(minus, prepared.problem)
+        moving = lbx0 == ubx0
+        dw[moving] = ((lbx_p - lbx_m) / 2)[moving]
+        # an active row follows its bound where the bound moves (the seat's depth moves with the body)
+        with np.errstate(invalid="ignore"):  # an infinite bound does not move (inf - inf)
+            bound_move = np.where(lam_g > 0, ubg_p - ubg_m, lbg_p - lbg_m) / 2
+        bound_move = np.where(np.isfinite(bound_move), bound_move, 0.0)
         rhs_all.append(
             np.concatenate(
                 [
                     -((gl_p - gl_m)[free] / 2 + hess[np.ix_(free, fixed)] @ dw[fixed]),
-                    -((g_p - g_m)[rows] / 2 + ja[:, fixed] @ dw[fixed]),
+                    -((g_p - g_m)[rows] / 2 - bound_move[rows] + ja[:, fixed] @ dw[fixed]),
                 ]
             )
         )

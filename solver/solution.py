@@ -34,16 +34,14 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from solver.body import FLOOR_FRICTION, GRAVITY_M_S2, JOINTS, LINKS, SEAT_FRICTION, body_for
+from solver.body import FLOOR_FRICTION, GRAVITY_M_S2, JOINTS, LINKS, SEAT_FRICTION
 from solver.conditions import EXTENSOR_SIGN, absolute, assist_shares, point_functions, profile_at_nodes
 from solver.dynamics import LAYOUT
 from solver.ipopt import ipopt_settings, ipopt_version
 from solver.limits import person_torque_limits
-from solver.problem import VariableViews
 from solver.result import (
     XY,
     Assistance,
-    AtlasNeighbour,
     Balance,
     Basin,
     BodyParameters,
@@ -62,8 +60,8 @@ from solver.result import (
     TorqueLimit,
     Unassisted,
 )
+from solver.run import RawSolution
 from solver.scenario import Scenario
-from solver.strategy import RawSolution
 from solver.version import MODEL_VERSION, SOLVER_SETTINGS
 
 RAD2DEG = 180.0 / np.pi
@@ -94,30 +92,13 @@ def package_version() -> str:
         return "unknown"
 
 
-def seat_off_finder(scenario: Scenario, p: np.ndarray):  # type: ignore[no-untyped-def]
-    """w -> seat-off in % of the movement on this scenario's grid (the first node after the start whose applied
-    seat force is below SEAT_OFF_SHARE_OF_BW), from the midpoint seat forces as in Solution."""
-    f = point_functions()
-    n = scenario.num_nodes
-    h = scenario.duration_s / n
-    p = np.asarray(p, dtype=float).copy()
-    p[LAYOUT.slices["h"]] = h
-    views = VariableViews(n)
-    weight = body_for(scenario).weight_N
-
-    # one call over all intervals: the line search asks this of every probe (100 calls took 8 ms)
-    seat_force = f["seat_force"].map(n)
-
-    def find(w: np.ndarray) -> float | None:
-        r, _ = views.split(w)
-        q = absolute(r)
-        fy = np.asarray(seat_force((0.5 * (q[1:] + q[:-1])).T, (np.diff(q, axis=0) / h).T, p))[1]
-        # at the nodes as Solution.seat: inner nodes the mean of their intervals', the standing end at rest (off)
-        node = np.concatenate([[np.inf], 0.5 * (fy[1:] + fy[:-1]), [0.0]])
-        k = seat_off_node(node, weight)
-        return None if k is None else float(100.0 * k / n)
-
-    return find
+def node_rate(x: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """dx/dt at the nodes of a grid with interval steps h: the second-order three-point difference at the inner
+    nodes (the central difference where the two steps are equal), zero at the two ends (at rest)."""
+    out = np.zeros_like(x)
+    slope = np.diff(x, axis=0) / h[:, None]
+    out[1:-1] = (slope[1:] * h[:-1, None] + slope[:-1] * h[1:, None]) / (h[:-1, None] + h[1:, None])
+    return out
 
 
 def seat_off_node(seat_fy: np.ndarray, weight_N: float) -> int | None:
@@ -132,7 +113,8 @@ class Solution:
     """A solved scenario; `sample(name)` gives any trajectory as an array over the N+1 nodes.
 
     Arrays over the nodes (rows), named with their units; the notation of solver/dynamics.py in brackets:
-    time_s (t), step_s (h); joint_angle_rad, joint_velocity_rad_s (r, r'): relative, anatomical signs, per joint;
+    time_s (t), steps_s (h_k, each phase's own); joint_angle_rad, joint_velocity_rad_s (r, r'): relative,
+    anatomical signs, per joint;
     link_angle_rad, link_velocity_rad_s (q, q'): absolute from the vertical, per link; control_Nm (u): the joint
     torques in the NLP's sign, and torque = control_Nm * EXTENSOR_SIGN (extensor positive); params (p): the
     LAYOUT parameter vector; weight_N: body weight (BW)."""
@@ -144,10 +126,10 @@ class Solution:
 
     def __post_init__(self) -> None:
         c = self.raw.conditions
-        n = self.scenario.num_nodes
-        self.step_s = self.scenario.duration_s / n
-        self.time_s = np.linspace(0.0, self.scenario.duration_s, n + 1)
-        r, u = self.raw.problem.views.split(self.raw.w)
+        self.time_s = self.raw.time_s
+        self.steps_s = np.diff(self.time_s)  # h_k of each interval: the phases' own steps
+        self.seated_intervals = self.raw.problem.seated  # N1: the seat carries the hips on intervals 0..N1-1
+        r, u, _ = self.raw.problem.views.split(self.raw.w)
         self.joint_angle_rad, self.control_Nm = r, u
         self.link_angle_rad = absolute(r)
         self.params = c.params(
@@ -158,14 +140,21 @@ class Solution:
         self._derive()
 
     # --- derived trajectories
+    def interval_params(self, k: int) -> np.ndarray:
+        """The LAYOUT params of interval k: its own step, and the seat switched off after seat-off."""
+        p = self.params.copy()
+        p[LAYOUT.slices["h"]] = self.steps_s[k]
+        if k >= self.seated_intervals:
+            p[LAYOUT.slices["seat_on"]] = 0.0
+        return p
+
     def _derive(self) -> None:
         f = point_functions()
-        h, q = self.step_s, self.link_angle_rad
-        v = np.zeros_like(q)
-        v[1:-1] = (q[2:] - q[:-2]) / (2 * h)  # the end velocities are zero (discrete Legendre conditions)
-        self.link_velocity_rad_s = v
-        self.joint_velocity_rad_s = np.zeros_like(self.joint_angle_rad)
-        self.joint_velocity_rad_s[1:-1] = (self.joint_angle_rad[2:] - self.joint_angle_rad[:-2]) / (2 * h)
+        h, q = self.steps_s, self.link_angle_rad
+        self.link_velocity_rad_s = node_rate(
+            q, h
+        )  # the end velocities are zero (discrete Legendre conditions)
+        self.joint_velocity_rad_s = node_rate(self.joint_angle_rad, h)
         pts = [f["points"](qk, self.params) for qk in q]
         self.joints = np.array([np.asarray(j) for j, _ in pts])  # (N+1, 2, 7)
         coms = np.array([np.asarray(cm) for _, cm in pts])  # (N+1, 2, 6)
@@ -174,21 +163,25 @@ class Solution:
         feet = np.array([self.foot.com_x_m, self.foot.com_y_m])
         m_total = self.body.total_mass_kg
         self.com = (np.einsum("kdi,i->kd", coms, m) + self.body.feet_mass_kg * feet) / m_total
+        # COM accelerations over each node's dual cell (h_(k-1) + h_k) / 2: the momentum balance the NLP's floor
+        # rows hold (solver/phased.py); the ends are static equilibria
+        cell = 0.5 * (h[1:] + h[:-1])
+        vel = np.diff(coms, axis=0) / h[:, None, None]
         acc = np.zeros_like(coms)
-        acc[1:-1] = (coms[2:] - 2 * coms[1:-1] + coms[:-2]) / h**2  # ends are static equilibria
-        # The seat force the dynamics applied: at each interval's midpoint, and at the nodes their mean.
-        q_mid, v_mid = 0.5 * (q[1:] + q[:-1]), (q[1:] - q[:-1]) / h
+        acc[1:-1] = np.diff(vel, axis=0) / cell[:, None, None]
+        # The seat force the dynamics applied: at each interval's midpoint, and at the nodes their mean weighted
+        # by the intervals' steps (the impulse over the dual cell); none after seat-off.
+        q_mid, v_mid = 0.5 * (q[1:] + q[:-1]), (q[1:] - q[:-1]) / h[:, None]
         self.t_mid = 0.5 * (self.time_s[1:] + self.time_s[:-1])
         self.seat_mid = np.array(
             [
-                np.asarray(f["seat_force"](qk, vk, self.params)).ravel()
-                for qk, vk in zip(q_mid, v_mid, strict=True)
+                np.asarray(f["seat_force"](qk, vk, self.interval_params(k))).ravel()
+                for k, (qk, vk) in enumerate(zip(q_mid, v_mid, strict=True))
             ]
         )
-        at_rest = [
-            np.asarray(f["seat_force"](q[k], np.zeros(q.shape[1]), self.params)).ravel() for k in (0, -1)
-        ]
-        self.seat = np.vstack([at_rest[0], 0.5 * (self.seat_mid[1:] + self.seat_mid[:-1]), at_rest[1]])
+        start = np.asarray(f["seat_force"](q[0], np.zeros(q.shape[1]), self.params)).ravel()
+        inner = (h[:-1, None] * self.seat_mid[:-1] + h[1:, None] * self.seat_mid[1:]) / (2 * cell[:, None])
+        self.seat = np.vstack([start, inner, np.zeros(2)])  # standing at the end: off the seat
         weight = np.array([0.0, GRAVITY_M_S2])
         self.grf = (
             np.einsum("kdi,i->kd", acc + weight[None, :, None], m)
@@ -237,7 +230,7 @@ class Solution:
     # --- events and peaks
     def phases(self) -> Phases:
         t, pct = self.time_s, 100 * self.time_s / self.scenario.duration_s
-        k_off = seat_off_node(self.seat[:, 1], self.weight_N)
+        k_off: int | None = self.seated_intervals  # the phase switch (solver/phased.py)
         k_df = k_ext = None
         if k_off is not None:
             ankle = self.joint_angle_rad[:, ANKLE]  # dorsiflexion
@@ -255,7 +248,13 @@ class Solution:
                 else PhaseEvent(t_s=float(t[k]), pct=float(pct[k]))
             )
 
-        return Phases(seat_off=ev(k_off), max_dorsiflexion=ev(k_df), end_of_extension=ev(k_ext))
+        after = self.seat_mid[self.seated_intervals :, 1]
+        return Phases(
+            seat_off=ev(k_off),
+            max_dorsiflexion=ev(k_df),
+            end_of_extension=ev(k_ext),
+            seat_force_after_seat_off_max_N=float(after.max(initial=0.0)),
+        )
 
     def peaks(self) -> Peaks:
         mass = self.body.total_mass_kg
@@ -289,12 +288,11 @@ class Solution:
     def person_effort_by_joint(self) -> np.ndarray:
         """Per joint, the integral over time of the person's squared torque, N^2 m^2 s (trapezoidal)."""
         sq = self.person_torque() ** 2
-        return self.step_s * (sq.sum(axis=0) - 0.5 * (sq[0] + sq[-1]))
+        return 0.5 * np.sum(self.steps_s[:, None] * (sq[1:] + sq[:-1]), axis=0)
 
     def person_effort(self) -> float:
         """Integral over time of the sum of the person's squared joint torques, N^2 m^2 s (trapezoidal)."""
-        sq = np.sum(self.person_torque() ** 2, axis=1)
-        return float(self.step_s * (sq.sum() - 0.5 * (sq[0] + sq[-1])))
+        return float(self.person_effort_by_joint().sum())
 
     def assistance(self) -> Assistance | None:
         """What an assistive device takes over: its torques, the person's, and the reductions against the same
@@ -307,7 +305,7 @@ class Solution:
         if not self.scenario.assisted:
             return None
         shares = assist_shares(self.scenario)
-        profiles = profile_at_nodes(self.scenario)
+        profiles = profile_at_nodes(self.scenario, 100 * self.time_s / self.scenario.duration_s)
         kinds = {j: "share" for i, j in enumerate(JOINTS) if shares[i] > 0}
         kinds.update({j: "profile" for j in profiles})
         kinds = {j: kinds[j] for j in JOINTS if j in kinds}  # joint order
@@ -382,26 +380,20 @@ class Solution:
         return sum(run.iterations for run in self.raw.starts if run.start == start)
 
     def basins(self) -> list[Basin]:
-        """Every optimum the strategy reached, per grid: start, objective, seat-off and whether it was chosen."""
-        seat_off: dict[int, Any] = {}
-        out = []
-        for run in self.raw.starts:
-            n = run.num_nodes or self.scenario.num_nodes
-            if n not in seat_off:
-                seat_off[n] = seat_off_finder(self.scenario.with_changes(num_nodes=n), self.params)
-            out.append(
-                Basin(
-                    start=run.start,
-                    run=run.name,
-                    num_nodes=n,
-                    objective=run.objective,
-                    converged=run.success,
-                    iterations=run.iterations,
-                    seat_off_pct=seat_off[n](run.w) if run.success else None,
-                    chosen=run is self.raw.chosen,
-                )
+        """Every optimum the solve reached, per grid: start, objective, seat-off and whether it was chosen."""
+        return [
+            Basin(
+                start=run.start,
+                run=run.name,
+                num_nodes=run.num_nodes or self.scenario.num_nodes,
+                objective=run.objective,
+                converged=run.success,
+                iterations=run.iterations,
+                seat_off_pct=run.seat_off_pct if run.success else None,
+                chosen=run is self.raw.chosen,
             )
-        return out
+            for run in self.raw.starts
+        ]
 
     def balance(self) -> Balance:
         """Whether the floor only pushed and the centre of pressure stayed under the foot, and by how much."""
@@ -475,7 +467,7 @@ class Solution:
 
     def solver_facts(self) -> SolverFacts:
         chosen = self.raw.chosen
-        all_stages = [st for run in [*self.raw.walk, *self.raw.starts] for st in run.stages]
+        all_stages = [st for run in self.raw.starts for st in run.stages]
         iterations = sum(st.iterations for st in all_stages)  # the whole solve: every stage of every start
         return SolverFacts(
             status=chosen.stages[-1].status,
@@ -498,12 +490,10 @@ class Solution:
                 converged={run.name: run.success for run in self.raw.starts},
                 objective_spread=self.raw.objective_spread,
                 basins=self.basins(),
-                # how the coarse grid was started (solver/solve.py): "atlas" from the nearest atlas points
-                # (SOLVER_SETTINGS["atlas"] names the atlas), "atlas_far" from farther ones and a walk,
-                # "cold_after_atlas" when none carried over
+                # how the solve began (solver/solve.py): "cold" from the guess, "neighbour" from a seed
                 path=self.raw.path,
-                atlas_neighbours=[AtlasNeighbour(**a) for a in self.raw.atlas_neighbours],
-                seat_off_hint_pct=self.raw.seat_off_hint_pct,
+                atlas_neighbours=[],  # model 3.0 has no atlas: kept empty for the API's clients
+                seat_off_hint_pct=None,
             ),
             stages=list(all_stages),
             package_version=package_version(),
@@ -534,8 +524,12 @@ class Solution:
             self.control_Nm[1:].T,
             d[:-1].T,
             d[1:].T,
-            np.tile(self.params, (n, 1)).T,
+            np.column_stack([self.interval_params(k) for k in range(n)]),
         )
         a, b = np.asarray(a), np.asarray(b)
-        res = np.hstack([a[:, :1], b[:, :-1] + a[:, 1:], b[:, -1:]]) / self.step_s
+        # per node, over its dual cell (an end node over its one interval's half)
+        cell = np.concatenate(
+            [[self.steps_s[0]], 0.5 * (self.steps_s[1:] + self.steps_s[:-1]), [self.steps_s[-1]]]
+        )
+        res = np.hstack([a[:, :1], b[:, :-1] + a[:, 1:], b[:, -1:]]) / cell
         return float(np.abs(res).max())

@@ -1,83 +1,121 @@
-"""Solving one scenario: the search on the coarse grid (the scan of starts, or a neighbour's optimum), then the
-refinement to the scenario's node count, under one deadline and one monotone progress.
+"""Solving one scenario on the two-phase transcription (solver/phased.py): one start on the coarse grid, then the
+scenario's own grid from its optimum, under one deadline and one monotone progress.
 
-Strategy (reported in every result): on the coarse grid, each start of the scan (solver.guess.STARTS: seat-off
-placed from early to late) is solved with the contact smoothing width 4 mm from its guess, then at 0.5 mm
-warm-started from it (primal and dual). A start that does not converge within its first budget while another
-has converged is dropped there (solver/strategy.py). The distinct basins it finds within the basin tolerance of
-the best are refined on the compare grid and the lowest is kept (solver/refine.py); ties go to the first start,
-so the answer is reproducible.
+The seat-off time is a decision of the NLP, so there is no search over seat-off left to do: on the coarse grid
+the old scan's starts (seated for 5 to 60 % of the movement) reach one optimum, and a dense search of twelve
+starts on the target grid finds nothing lower by more than 0.1 % (docs/solver.md, bench/phased.py). The other
+starts of SETTINGS.hold_shares run only when the first does not converge.
+
+| name  | meaning                                                                  | unit |
+|-------|--------------------------------------------------------------------------|------|
+| hold  | a start's seat-off guess, share of the movement                          | 1    |
+| eta   | an interval's step over the uniform step T/N                             | 1    |
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
-from solver import atlas, walk
+from solver.body import N_LINKS
+from solver.conditions import COST_SCALE, Conditions, shared_conditions
 from solver.exceptions import SolveFailed
-from solver.guess import STARTS, start_named
+from solver.guess import Start, guess
 from solver.ipopt import Prepared, ProgressFn, prepare_grid
-from solver.refine import duals_on, primal_on, refine, refinement_levels
+from solver.phased import PhasedProblem, PhasedViews, seated_intervals
+from solver.problem import MAX_PENETRATION_M, VariableViews
+from solver.result import Stage
+from solver.run import RawSolution, StartRun
 from solver.scenario import Scenario
-from solver.solution import seat_off_finder
-from solver.strategy import RawSolution, Seeds, StartRun, lower, search, search_or_none
+from solver.settings import SETTINGS
 from solver.time_limit import DEFAULT_TIME_LIMIT_S
-from solver.version import SOLVER_SETTINGS
 
-# The scan runs on this grid; finer grids start from its optimum, interpolated. The atlas is stored on it, and the
-# dense search (the atlas builder's) always runs on it.
-COARSE_NODES = int(SOLVER_SETTINGS["coarse_nodes"])  # type: ignore[call-overload]
-# A long rise's cold scan runs on a second, finer coarse grid as well: the 30-node step ranked its basins
-# otherwise than 100 nodes do, and so did the 50-node one, each for other rises (docs/decisions.md).
-_LONG: dict[str, float] = SOLVER_SETTINGS["long_rise"]  # type: ignore[assignment]
-LONG_RISE_S = float(_LONG["above_duration_s"])
-LONG_COARSE_NODES = int(_LONG["second_coarse_nodes"])
-
-
-def _second_scan(scenario: Scenario, path: str) -> bool:
-    """Whether this solve's cold scan also runs on LONG_COARSE_NODES (a long rise refined beyond that grid)."""
-    return (
-        path.startswith("cold")
-        and scenario.duration_s > LONG_RISE_S
-        and scenario.num_nodes > LONG_COARSE_NODES
-    )
-
-
-# A warm start from a neighbour's optimum that needs more than this has not carried over: the full strategy runs.
-SEED_MAX_ITER = 60
-# The atlas path: this many nearest atlas points start the coarse search (solver/atlas.py).
-ATLAS_NEIGHBOURS = int(SOLVER_SETTINGS["atlas_neighbours"])  # type: ignore[call-overload]
-ATLAS_RADIUS = float(SOLVER_SETTINGS["atlas_radius"])  # type: ignore[arg-type]
-# Beyond the radius: the walk from the nearest ATLAS_WALKS points takes strides of at most ATLAS_STEP
-# (solver/walk.py), and the cold scan joins the far seeds when FAR_WITH_SCAN.
-_FAR: dict[str, Any] = SOLVER_SETTINGS["atlas_far"]  # type: ignore[assignment]
-ATLAS_STEP = float(_FAR["step"])
-ATLAS_WALKS = int(_FAR["walks"])
-FAR_WITH_SCAN = bool(_FAR["with_scan"])
-# The dense search: one start per hold of atlas.DENSE_HOLDS_PCT, cold (the atlas builder's search).
-DENSE_TABLE = {s.name: s for s in map(start_named, atlas.DENSE_HOLDS_PCT)}
 # The start a given seed (a neighbouring scenario's optimum) stands for, in the strategy's report.
 NEIGHBOUR_START = "neighbour"
-# Progress: the share of a whole solve the scan of starts stands for; refinement takes the rest.
-SEARCH_SHARE = 0.7
+# Progress: the share of a whole solve the coarse grid stands for; the scenario's grid takes the rest.
+SEARCH_SHARE = 0.5
+SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+def start_name(hold: float) -> str:
+    return f"hold{round(100 * hold):02d}"
 
 
 def prepare(num_nodes: int) -> Prepared:
-    """Everything a solve at this node count needs (its grid, the coarse grid and the refinement grids)."""
-    for level in [COARSE_NODES, *refinement_levels(num_nodes)] if num_nodes > COARSE_NODES else []:
-        prepare_grid(level)
-    if num_nodes > LONG_COARSE_NODES:
-        prepare_grid(LONG_COARSE_NODES)  # a long rise's second scan
+    """Everything a solve at this node count needs: its grid and the coarse grid."""
+    if num_nodes > SETTINGS.coarse_nodes:
+        prepare_grid(SETTINGS.coarse_nodes)
     return prepare_grid(num_nodes)
+
+
+# --- bounds, guesses and grids
+
+
+def bounds(cond: Conditions, prob: PhasedProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(lbx, ubx, lbg, ubg): the bounds on r and u (solver/conditions.py), each phase's step within
+    SETTINGS.step_ratio_range (the last node's unused eta fixed at 1), and the seat rows: in phase 1 the hips
+    between the seat's surface and SETTINGS.penetration_margin_m below their seated rest."""
+    n = prob.num_intervals
+    lo, hi = cond.lbx.reshape(n + 1, 2 * N_LINKS), cond.ubx.reshape(n + 1, 2 * N_LINKS)
+    eta_lo, eta_hi = SETTINGS.step_ratio_range
+    e_lo, e_hi = np.full((n + 1, 1), eta_lo), np.full((n + 1, 1), eta_hi)
+    e_lo[-1] = e_hi[-1] = 1.0
+    lbx, ubx = np.hstack([lo, e_lo]).ravel(), np.hstack([hi, e_hi]).ravel()
+    lbg, ubg = prob.rows.bounds(cond.scenario.balanced)
+    pen = prob.rows.num_node_rows
+    deepest = (cond.penetration_start_m + SETTINGS.penetration_margin_m) / MAX_PENETRATION_M
+    ubg[pen + 1 : pen + prob.seated] = np.minimum(ubg[pen + 1 : pen + prob.seated], deepest)
+    # node 0 is the fixed seated start: its row would be active at a point with no free variable (degenerate)
+    lbg[pen], ubg[pen] = -np.inf, np.inf
+    return lbx, ubx, lbg, ubg
+
+
+def _eta(n: int, n1: int, seat_off_share: float) -> np.ndarray:
+    return np.r_[
+        np.full(n1, seat_off_share * n / n1), np.full(n - n1, (1 - seat_off_share) * n / (n - n1)), 1.0
+    ]
+
+
+def initial(cond: Conditions, prob: PhasedProblem, hold: float) -> np.ndarray:
+    """solver/guess.py's guess seated for `hold` of the movement, on the two phases' nodes (seat-off at hold)."""
+    n, n1 = prob.num_intervals, prob.seated
+    start = Start(start_name(hold), hold, 30.0 if hold < 0.2 else 45.0)
+    r, u = VariableViews(n).split(guess(cond, start, SETTINGS.contact_width_m))
+    s_uniform = np.linspace(0.0, 1.0, n + 1)
+    s = np.concatenate([np.linspace(0.0, hold, n1 + 1), np.linspace(hold, 1.0, n - n1 + 1)[1:]])
+    ri = np.column_stack([np.interp(s, s_uniform, col) for col in r.T])
+    ui = np.column_stack([np.interp(s, s_uniform, col) for col in u.T])
+    ui[0], ui[-1] = cond.u_start, cond.u_end
+    return prob.views.join(ri, ui, _eta(n, n1, hold))
+
+
+def to_grid(w: np.ndarray, coarse: PhasedViews, fine: PhasedViews, duration_s: float) -> np.ndarray:
+    """An optimum on another grid: each phase interpolated over its own normalised time, the same seat-off."""
+    r, u, _ = coarse.split(w)
+    share = coarse.seat_off_s(w, duration_s) / duration_s
+    parts_r, parts_u = [], []
+    spans = (
+        ((0, coarse.seated), (0, fine.seated)),
+        ((coarse.seated, coarse.num_intervals), (fine.seated, fine.num_intervals)),
+    )
+    for (a, b), (fa, fb) in spans:
+        tau_c, tau_f = np.linspace(0.0, 1.0, b - a + 1), np.linspace(0.0, 1.0, fb - fa + 1)
+        seg_r = np.column_stack([np.interp(tau_f, tau_c, col) for col in r[a : b + 1].T])
+        seg_u = np.column_stack([np.interp(tau_f, tau_c, col) for col in u[a : b + 1].T])
+        skip = 1 if a > 0 else 0  # the switch node belongs to the first phase's span
+        parts_r.append(seg_r[skip:])
+        parts_u.append(seg_u[skip:])
+    return fine.join(np.vstack(parts_r), np.vstack(parts_u), _eta(fine.num_intervals, fine.seated, share))
+
+
+# --- one IPOPT call, and the solve
 
 
 @dataclass
 class WarmSeed:
-    """A finished solve's optimum (primal and dual), to warm-start a nearby scenario from. JSON-friendly."""
+    """A finished solve's optimum (primal and dual), to start a nearby scenario from. JSON-friendly."""
 
     num_nodes: int
     w: list[float]
@@ -95,17 +133,142 @@ class WarmSeed:
             list(map(float, run.lam_g)),
         )
 
-    def as_run(self) -> StartRun:
-        return StartRun(
-            NEIGHBOUR_START,
-            [],
-            np.asarray(self.w),
-            0.0,
-            True,
-            np.asarray(self.lam_x),
-            np.asarray(self.lam_g),
-            self.num_nodes,
+    def on(self, prob: PhasedProblem, duration_s: float) -> np.ndarray | None:
+        """The seed's optimum on the grid of `prob`; None when it is not a two-phase optimum of this model."""
+        n = self.num_nodes
+        if n < 4:
+            return None
+        source = PhasedViews(n, seated_intervals(n, SETTINGS.seated_share))
+        if len(self.w) != source.size:
+            return None
+        return to_grid(np.asarray(self.w), source, prob.views, duration_s)
+
+
+class _Call:
+    """One IPOPT call on one grid, with the solve's progress and deadline."""
+
+    def __init__(self, solve: _Solve, prepared: Prepared, kind: str, name: str, activity: str) -> None:
+        self.solve, self.prepared, self.kind, self.name, self.activity = solve, prepared, kind, name, activity
+        self.iterations = 0
+        self.lbg = self.ubg = np.zeros(0)
+
+    def on_iteration(self, f: float, g: np.ndarray) -> bool:
+        self.iterations += 1
+        s = self.solve
+        if s.progress is not None:
+            running = min(self.iterations / 100.0, 0.9)
+            share = (
+                SEARCH_SHARE * running
+                if self.activity == "searching"
+                else SEARCH_SHARE + (1 - SEARCH_SHARE) * running
+            )
+            s.progress(
+                {
+                    "iteration": s.iterations + self.iterations,
+                    "objective": f,
+                    "constraint_violation": float(
+                        np.max(np.maximum(0.0, np.maximum(self.lbg - g, g - self.ubg)), initial=0.0)
+                    ),
+                    "elapsed_s": time.perf_counter() - s.t0,
+                    "stage": s.calls + 1,
+                    "stages": s.stages,
+                    "activity": self.activity,
+                    "num_nodes": self.prepared.problem.num_intervals,
+                    "starts": 1,
+                    "fraction": share,
+                }
+            )
+        return False
+
+    def run(self, cond: Conditions, w0: np.ndarray, origin: str) -> StartRun:
+        """One IPOPT call; with a profile device, repeated from its optimum with the profile sampled at the
+        optimum's own node times until the device's torque moves by less than SETTINGS.profile_tolerance_Nm (the nodes'
+        times move with the seat-off). The run's `conditions` are those it was solved with."""
+        if cond.scenario.assist_profile is None:
+            return self._once(cond, w0, origin)
+        duration = cond.scenario.duration_s
+        pct = 100.0 * self.prepared.problem.views.times(w0, duration) / duration
+        for _ in range(SETTINGS.profile_rounds):
+            sampled = cond.at_node_pct(pct)
+            run = self._once(sampled, w0, origin)
+            new = 100.0 * self.prepared.problem.views.times(run.w, duration) / duration
+            moved = np.abs(sampled.at_node_pct(new).device() - sampled.device()).max()
+            if not run.success or moved < SETTINGS.profile_tolerance_Nm:
+                break
+            pct, w0 = new, run.w
+        run.conditions = sampled
+        return run
+
+    def _once(self, cond: Conditions, w0: np.ndarray, origin: str) -> StartRun:
+        s = self.solve
+        if time.perf_counter() > s.deadline:
+            raise SolveFailed("timed_out", f"the time limit was reached before {self.name}", "time limit")
+        prob = self.prepared.problem
+        lbx, ubx, lbg, ubg = bounds(cond, prob)
+        self.lbg, self.ubg = lbg, ubg
+        listener = self.prepared.listener
+        listener.target, listener.deadline, listener.budget, listener.calls = (
+            self.on_iteration,
+            s.deadline,
+            None,
+            0,
         )
+        solver = self.prepared.instances[self.kind]
+        t0 = time.perf_counter()
+        try:
+            out = solver(
+                x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, p=cond.nlp_params(SETTINGS.contact_width_m)
+            )
+        finally:
+            listener.target = None
+        stats = solver.stats()
+        status = str(stats["return_status"])
+        if status == "Maximum_WallTime_Exceeded" or (
+            status == "User_Requested_Stop" and time.perf_counter() > s.deadline
+        ):
+            raise SolveFailed("timed_out", "IPOPT stopped at the solve's time limit", status)
+        objective = float(out["f"]) * COST_SCALE
+        stage = Stage(
+            start=self.name,
+            contact_width_m=SETTINGS.contact_width_m,
+            status=status,
+            success=status in SUCCESS,
+            iterations=int(stats["iter_count"]),
+            objective=objective,
+            wall_s=time.perf_counter() - t0,
+        )
+        s.iterations += stage.iterations
+        s.calls += 1
+        w = np.asarray(out["x"]).ravel()
+        return StartRun(
+            self.name,
+            [stage],
+            w,
+            objective,
+            stage.success,
+            np.asarray(out["lam_x"]).ravel(),
+            np.asarray(out["lam_g"]).ravel(),
+            prob.num_intervals,
+            origin,
+            100.0 * prob.views.seat_off_s(w, cond.scenario.duration_s) / cond.scenario.duration_s,
+        )
+
+
+@dataclass
+class _Solve:
+    progress: ProgressFn | None
+    deadline: float
+    t0: float
+    stages: int
+    iterations: int = 0
+    calls: int = 0
+
+
+def _failed(runs: list[StartRun], where: str) -> SolveFailed:
+    statuses = [run.stages[-1].status for run in runs]
+    kind = "infeasible" if statuses and all("Infeasible" in st for st in statuses) else "did_not_converge"
+    what = "the problem is locally infeasible" if kind == "infeasible" else "no start converged"
+    return SolveFailed(kind, f"{what} on {where} ({', '.join(statuses)})", statuses[-1] if statuses else None)
 
 
 def solve_raw(
@@ -114,212 +277,50 @@ def solve_raw(
     time_limit_s: float = DEFAULT_TIME_LIMIT_S,
     starts: list[str] | None = None,
     seed: WarmSeed | None = None,
-    dense: bool = False,
+    holds: tuple[float, ...] | None = None,
 ) -> RawSolution:
-    """Multi-start on the coarse grid, then the fine grid from the coarse optimum; raises SolveFailed.
-
-    Seeding every fine grid from the same coarse optimum keeps the answer in one basin of the seat-off
-    ripple, so results at 100 and 200 nodes belong together (grid convergence) and the fine solve is short.
-    With `seed` (a neighbouring scenario's optimum), a warm-started solve from it on the coarse grid replaces the
-    multi-start there, and the refinement runs as usual; if it does not converge within its budget, the full
-    strategy runs. A seeded answer may lie in another basin than the unseeded one.
-
-    Without a seed or given starts, the coarse grid starts from the nearest atlas points (solver/atlas.py); when
-    none of them converges within its budget, the cold scan runs, and `path` says which was taken. `dense` runs
-    the atlas builder's search instead (twelve holds, cold): what the atlas stores, and what benchmarks compare
-    the atlas path with.
-    """
-    t_start = time.perf_counter()
-    deadline = t_start + time_limit_s
+    """The coarse grid from the guess (or a seed), then the scenario's grid from the coarse optimum; raises
+    SolveFailed. `holds` replaces SETTINGS.hold_shares (the dense check of bench/phased.py); `starts` names
+    them as start_name does."""
+    t0 = time.perf_counter()
     n = scenario.num_nodes
-    if progress is not None:
-        progress = _monotone(progress)
-    coarse_scenario = scenario if n <= COARSE_NODES else scenario.with_changes(num_nodes=COARSE_NODES)
-    # Seeding the coarse grid, not the target one: a warm start that does not carry over then costs only cheap
-    # coarse iterations (at 100 nodes a failing one ran at 40 ms an iteration), and the seeded basin still goes
-    # through the refinement. Measured over four sweeps (bench/study_warm.py): 23 s against 40 s when the target
-    # grid was seeded, and no seeded objective more than 1 % above the full strategy's (5.8 % before).
-    coarse: RawSolution | None = None
-    tried: list[dict[str, float]] = []  # the atlas points tried: index and distance
+    if starts is not None:
+        holds = tuple(int(name.removeprefix("hold")) / 100 for name in starts)
+    holds = holds or SETTINGS.hold_shares
+    levels = [n] if n <= SETTINGS.coarse_nodes else [SETTINGS.coarse_nodes, n]
+    state = _Solve(progress, t0 + time_limit_s, t0, len(levels))
+    first = prepare_grid(levels[0], progress)
+    cond = shared_conditions(scenario.with_changes(num_nodes=levels[0]), SETTINGS.contact_width_m)
+    runs: list[StartRun] = []
+    chosen: StartRun | None = None
+    path = "cold"
     if seed is not None:
-        coarse, fallback = _from_seed(coarse_scenario, seed, progress, deadline), "cold_after_neighbour"
-    elif starts is None and not dense:
-        coarse, tried = _from_atlas(coarse_scenario, progress, deadline)
-        fallback = "cold_after_atlas" if tried else "cold"
-    else:
-        fallback = "dense" if dense else "cold"
-    if coarse is not None and coarse.path == "atlas_far" and FAR_WITH_SCAN:
-        coarse = _joined(coarse, coarse_scenario, progress, deadline)
-    if coarse is None:
-        coarse = search(coarse_scenario, progress, deadline, starts, table=DENSE_TABLE if dense else STARTS)
-        coarse.path = fallback
-        coarse.atlas_neighbours = tried
-    # the dense search stays what the atlas was built with (its points store the refined J without the shift or
-    # the second chance)
-    current = (
-        coarse
-        if n <= COARSE_NODES
-        else refine(coarse, scenario, progress, deadline, starts, shift=not dense, second_chance=not dense)
-    )
-    if _second_scan(scenario, coarse.path):
-        current = _lower_of(current, _scan_on(LONG_COARSE_NODES, scenario, progress, deadline, starts))
-    current.path, current.atlas_neighbours, current.walk = coarse.path, coarse.atlas_neighbours, coarse.walk
-    current.wall_s = time.perf_counter() - t_start
-    return current
-
-
-def _scan_on(
-    nodes: int, scenario: Scenario, progress: ProgressFn | None, deadline: float, starts: list[str] | None
-) -> RawSolution | None:
-    """The cold scan on a `nodes` grid, refined and walked like the first; None when no start converges there or
-    the time limit comes first (the first grid's answer then stands: a second opinion must not cost the answer)."""
-    try:
-        coarse = search(scenario.with_changes(num_nodes=nodes), progress, deadline, starts)
-        return refine(coarse, scenario, progress, deadline, starts)
-    except SolveFailed:
-        return None
-
-
-def _lower_of(first: RawSolution, second: RawSolution | None) -> RawSolution:
-    """The lower of two answers (the first on a tie), reporting every run of both."""
-    if second is None:
-        return first
-    best = lower(first, second)
-    best.coarse_objectives = {**second.coarse_objectives, **first.coarse_objectives}
-    return best
-
-
-def _joined(
-    far: RawSolution, scenario: Scenario, progress: ProgressFn | None, deadline: float
-) -> RawSolution:
-    """A far atlas start joined by the cold scan on the same grid: the lower chosen, every run of both, so that
-    the refinement compares the basins of both (the far seeds alone missed the scan's basin on 7 of 50 random
-    scenarios, by up to 8.6 %; the scan alone missed theirs on others, by up to 18 %)."""
-    scan = search_or_none(scenario, progress, deadline)
-    if scan is None:
-        return far
-    best = lower(far, scan)
-    best.path, best.atlas_neighbours, best.seat_off_hints, best.walk = (
-        far.path,
-        far.atlas_neighbours,
-        far.seat_off_hints,
-        far.walk,
-    )
-    return best
-
-
-def _from_seed(
-    scenario: Scenario, seed: WarmSeed, progress: ProgressFn | None, deadline: float
-) -> RawSolution | None:
-    n = scenario.num_nodes
-    run = seed.as_run()
-    seeds = Seeds(
-        {NEIGHBOUR_START: primal_on(run.w, seed.num_nodes, n)},
-        {NEIGHBOUR_START: duals_on(run, seed.num_nodes, n)},
-        budget=SEED_MAX_ITER,
-    )
-    out = search_or_none(scenario, progress, deadline, seeds=seeds)
-    if out is None:
-        return None
-    out.path = NEIGHBOUR_START
-    return out
-
-
-def _from_atlas(
-    scenario: Scenario, progress: ProgressFn | None, deadline: float
-) -> tuple[RawSolution | None, list[dict[str, float]]]:
-    """The coarse search from the nearest atlas points (each optimum moved to the scenario, a warm start with its
-    multipliers within SEED_MAX_ITER), and the points tried; None when there is none or none of them converges.
-
-    Within ATLAS_RADIUS, the nearest points seed it ("atlas"). Farther, the nearest points whatever their
-    distance seed it, and so do the nearest ATLAS_WALKS of them walked to the scenario through waypoints
-    ATLAS_STEP apart ("atlas_far"; the cold scan then joins them, `_joined`): on a random set, each of the two
-    kinds of seed found the lower answer where the other did not."""
-    shipped = atlas.shipped()
-    if shipped is None:
-        return None, []
-    near = shipped.nearest(scenario, ATLAS_NEIGHBOURS, ATLAS_RADIUS)
-    far = not near
-    if far:
-        near = shipped.nearest(scenario, ATLAS_NEIGHBOURS)
-    if near and near[0][0] == 0.0:
-        # an atlas point's own scenario: its stored optimum is the dense search's answer to this very scenario,
-        # and a second seed (a line point nearby) only cost a refinement to reach the same J (docs/decisions.md)
-        near = near[:1]
-    tried = [{"index": e.index, "distance": round(d, 6)} for d, e in near]
-    if not near:
-        return None, tried
-    n, seeds = scenario.num_nodes, Seeds({}, {}, budget=SEED_MAX_ITER)
-    n_atlas = int(shipped.meta["coarse_nodes"])
-    hints: dict[str, float] = {}
-    ways: list[StartRun] = []
-    for rank, (_, entry) in enumerate(near, 1):
-        own, source = walk.at_entry(entry, n_atlas, n)
-        names = [f"atlas{rank}"]
-        moved = [walk.moved(own, source, scenario)]
-        if far and rank <= ATLAS_WALKS:
-            walked = walk.walk(
-                own, source, scenario, ATLAS_STEP, SEED_MAX_ITER, f"atlas{rank}_path", progress, deadline
-            )
-            if walked is not None:
-                names.append(f"atlas{rank}_path")
-                moved.append(walked[0])
-                ways += walked[1]
-        for name, seed in zip(names, moved, strict=True):
-            seeds.w[name], seeds.duals[name] = seed.w, (seed.lam_x, seed.lam_g)
-            if entry.seat_off_pct is not None:
-                hints[name] = entry.seat_off_pct
-    out = search_or_none(scenario, progress, deadline, seeds=seeds, activity="starting")
-    if out is None:
-        return None, tried
-    out.path = "atlas_far" if far else "atlas"
-    out.atlas_neighbours, out.seat_off_hints, out.walk = tried, hints, ways
-    return out, tried
-
-
-def seat_off_of_atlas_point(scenario: Scenario, run: StartRun) -> float | None:
-    """s_off of an atlas point (solver/atlas.py): the seat-off, % of the movement, that the line search reaches
-    on the compare grid from this coarse optimum alone (refined, walked without a hint); None when it does not
-    carry over. What the atlas stores beside the optimum, so that an online solve begins its walk there."""
-    compare = scenario.with_changes(num_nodes=int(SOLVER_SETTINGS["compare_nodes"]))  # type: ignore[call-overload]
-    assert run.lam_x is not None and run.lam_g is not None
-    seed = WarmSeed(
-        run.num_nodes, list(map(float, run.w)), list(map(float, run.lam_x)), list(map(float, run.lam_g))
-    )
-    try:
-        raw = solve_raw(compare, seed=seed)
-    except SolveFailed:
-        return None
-    if raw.path != NEIGHBOUR_START:
-        return None
-    finder = seat_off_finder(compare, raw.conditions.params(raw.chosen.stages[-1].contact_width_m))
-    return finder(raw.chosen.w)
-
-
-def _monotone(progress: ProgressFn) -> ProgressFn:
-    """Iterations and elapsed time counted across the coarse and the fine solves, as a client expects, and one
-    `fraction` of the whole solve that never goes back."""
-    state: dict[str, float] = {"offset": 0, "last": 0, "t0": time.perf_counter(), "fraction": 0.0}
-
-    def forward(info: dict[str, Any]) -> None:
-        if info["iteration"] < state["last"]:
-            state["offset"] += state["last"]
-        state["last"] = info["iteration"]
-        part = float(info.get("fraction", 0.0))
-        whole = (
-            SEARCH_SHARE * part
-            if info.get("activity") in ("searching", "starting")
-            else SEARCH_SHARE + (1 - SEARCH_SHARE) * part
+        w0 = seed.on(first.problem, scenario.duration_s)
+        if w0 is not None:
+            run = _Call(state, first, "warm", NEIGHBOUR_START, "starting").run(cond, w0, NEIGHBOUR_START)
+            runs.append(run)
+            chosen, path = (run, NEIGHBOUR_START) if run.success else (None, "cold_after_neighbour")
+    for hold in holds if chosen is None else ():
+        run = _Call(state, first, "cold", start_name(hold), "searching").run(
+            cond, initial(cond, first.problem, hold), ""
         )
-        if info.get("activity") in ("searching", "starting", "refining"):
-            state["fraction"] = max(state["fraction"], min(whole, 1.0))
-        progress(
-            dict(
-                info,
-                iteration=int(info["iteration"] + state["offset"]),
-                elapsed_s=time.perf_counter() - state["t0"],
-                fraction=state["fraction"],
-            )
-        )
-
-    return forward
+        runs.append(run)
+        if run.success:
+            chosen = run
+            break
+    if chosen is None:
+        raise _failed(runs, f"{levels[0]} nodes")
+    for level in levels[1:]:
+        prepared = prepare_grid(level, progress)
+        cond = shared_conditions(scenario, SETTINGS.contact_width_m)
+        w0 = to_grid(chosen.w, first.problem.views, prepared.problem.views, scenario.duration_s)
+        name = f"{chosen.start}@{level}"
+        run = _Call(state, prepared, "warm", name, "refining").run(cond, w0, chosen.start)
+        runs.append(run)
+        if not run.success:
+            raise _failed([run], f"{level} nodes from the coarse optimum")
+        chosen, first = run, prepared
+    used = chosen.conditions or cond  # a profile device's: sampled at the optimum's node times
+    raw = RawSolution(used, first.problem, chosen.w, chosen, runs, compiled=first.compiled, path=path)
+    raw.wall_s = time.perf_counter() - t0
+    return raw

@@ -9,6 +9,7 @@ import pytest
 from pydantic import ValidationError
 
 from solver.scenario import Scenario
+from solver.settings import SETTINGS
 
 # The example: nothing at the start, 40 N m of knee extension from 20 to 60 % of the movement, nothing at
 # the end; the device's own limit of 30 N m clips the plateau.
@@ -120,7 +121,8 @@ def test_knee_profile_is_played_clipped_and_unloads_the_person(solved):
     pct = np.array(d["time_pct"])
     asked = np.interp(pct, [0, 20, 60, 100], [0, 40, 40, 0])
     device = np.array(a["device_torque_Nm"]["knee"])
-    assert np.allclose(device, np.clip(asked, -30, 30), rtol=0, atol=1e-12)
+    # sampled at the optimum's own node times (they move with the seat-off; solver/solve.py)
+    assert np.allclose(device, np.clip(asked, -30, 30), rtol=0, atol=SETTINGS.profile_tolerance_Nm)
     assert a["device_peak_torque_Nm"] == {"knee": 30.0}
     assert (
         a["saturated_pct"]["knee"] == pytest.approx(100 * np.mean(asked > 30))

@@ -48,11 +48,22 @@ def _exported(result):
     u = np.array([result["torque_Nm"][j] for j in JOINTS]).T * EXTENSOR_SIGN
     seat = np.array([result["seat_force_N"]["x"], result["seat_force_N"]["y"]]).T
     grf = np.array([result["grf_N"]["x"], result["grf_N"]["y"]]).T
-    h = result["time_s"][1] - result["time_s"][0]
-    return q, u, seat, grf, h
+    return q, u, seat, grf, np.asarray(result["time_s"])
 
 
-def ground_reaction(body: Body, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, seat_force: np.ndarray) -> np.ndarray:
+def _rates(q, t):
+    """First and second derivatives at the inner nodes of a grid whose steps may differ (the two phases'): the
+    three-point differences, second-order where the steps are equal."""
+    h = np.diff(t)
+    slope = np.diff(q, axis=0) / h[:, None]
+    qd = (slope[1:] * h[:-1, None] + slope[:-1] * h[1:, None]) / (h[:-1, None] + h[1:, None])
+    qdd = 2 * (slope[1:] - slope[:-1]) / (h[:-1, None] + h[1:, None])
+    return qd, qdd
+
+
+def ground_reaction(
+    body: Body, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, seat_force: np.ndarray
+) -> np.ndarray:
     """Force of the ground on the chain at the ankle plus the feet's weight, N: Newton's law over the links'
     centres of mass, independent of the solver's GRF (kept here, the one place that uses it)."""
     e = np.stack([np.sin(q), np.cos(q)], axis=1)
@@ -70,9 +81,8 @@ def ground_reaction(body: Body, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, 
 def _id_error(sol):
     """RMS difference between Newton-Euler torques (and ground force) from the exported kinematics and seat force
     and the exported torques (and ground force): an independent inverse dynamics of what a client receives."""
-    q, u, seat, grf, h = _exported(sol.to_dict())
-    qd = (q[2:] - q[:-2]) / (2 * h)
-    qdd = (q[2:] - 2 * q[1:-1] + q[:-2]) / h**2
+    q, u, seat, grf, t = _exported(sol.to_dict())
+    qd, qdd = _rates(q, t)
     torque_errs, force_errs = [], []
     for k in range(1, len(q) - 1):
         torque_errs.append(joint_torques(sol.body, q[k], qd[k - 1], qdd[k - 1], seat_force=seat[k]) - u[k])

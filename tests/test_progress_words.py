@@ -9,17 +9,25 @@ from worker.progress import ProgressWriter, human_text
 
 def test_the_activities_in_words():
     assert human_text({"activity": "compiling", "num_nodes": 150}) == (
-        "Compiling the solver for 150 nodes (once per node count)")
-    assert human_text({"activity": "searching", "starts": 3, "num_nodes": 50}) == "Trying 3 ways to rise"
-    assert human_text({"activity": "starting", "starts": 1, "num_nodes": 30}) == "Starting from the nearest known optimum"
-    assert human_text({"activity": "refining", "num_nodes": 100}) == "Refining the best at 100 nodes"
+        "Compiling the solver for 150 nodes (once per node count)"
+    )
+    assert human_text({"activity": "searching", "starts": 1, "num_nodes": 30}) == (
+        "Finding the rise on a coarse grid (30 nodes)"
+    )
+    assert (
+        human_text({"activity": "starting", "starts": 1, "num_nodes": 30})
+        == "Starting from a neighbouring solve"
+    )
+    assert human_text({"activity": "refining", "num_nodes": 100}) == "Refining the rise at 100 nodes"
     assert human_text({"iteration": 12, "stage": 1, "stages": 6}) == "Solving"  # before Model 2.0's keys
     assert human_text({"activity": "searching"}) == "Solving"  # a key it needs is missing
 
 
 def test_the_fraction_only_moves_forward(monkeypatch):
     written = []
-    monkeypatch.setattr(progress_mod.store, "write_progress", lambda conn, sid, report, ttl: written.append(report))
+    monkeypatch.setattr(
+        progress_mod.store, "write_progress", lambda conn, sid, report, ttl: written.append(report)
+    )
     w = ProgressWriter(None, "x" * 64, interval_s=0.0, clock=iter(range(1000)).__next__)
     for report in (
         {"iteration": 1, "stage": 3, "stages": 6},  # stages done: 2/6
@@ -31,5 +39,5 @@ def test_the_fraction_only_moves_forward(monkeypatch):
         w(report)
     fractions = [r["fraction"] for r in written]
     assert fractions == sorted(fractions) and fractions[0] == 2 / 6 and fractions[-1] == 1.0
-    assert written[1]["fraction"] == 2 / 6 and written[3]["text"] == "Refining the best at 100 nodes"
+    assert written[1]["fraction"] == 2 / 6 and written[3]["text"] == "Refining the rise at 100 nodes"
     assert written[0]["iteration"] == 1 and written[0]["stage"] == 3  # the solver's keys stay

@@ -60,10 +60,10 @@ def test_model_version_enters_the_id(monkeypatch):
     assert Scenario().scenario_id() != before
 
 
-# The default scenario's id at MODEL_VERSION 2.0.0 with the atlas, seat-off search and long-rise settings
-# (model_variant and shank_angle_deg in the canonical form): an optional field such as assist_profile must not move
-# any existing scenario's cache key.
-DEFAULT_ID = "968a5a375c21b6ca761b084c099cbba2d24fe2b0433670ec018ac069acf46c8a"
+# The default scenario's id at MODEL_VERSION 3.0.0 with solver/settings.py's SETTINGS (model_variant and
+# shank_angle_deg in the canonical form): an optional field such as assist_profile must not move any existing
+# scenario's cache key.
+DEFAULT_ID = "2dbb69cdc89a66c14e47ed9d21ae5ec447e8cba4e80095a6bb2e4b46ba2bfce4"
 KNEE_PROFILE = {"knee": {"points": [[0, 0], [20, 40], [60, 40], [100, 0]], "limit_Nm": 30}}
 
 

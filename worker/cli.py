@@ -127,7 +127,8 @@ def _summary(result: Result) -> str:
     lines += [
         f"GRF peak {peaks.grf_vertical_max_N:.0f} N ({peaks.grf_vertical_max_bw:.2f} BW); "
         f"trunk flexion peak {peaks.trunk_flexion_max_deg:.1f} deg",
-        f"seat-off {pct(ph.seat_off)}, max dorsiflexion {pct(ph.max_dorsiflexion)}, "
+        f"seat-off {pct(ph.seat_off)} (seat force after it {ph.seat_force_after_seat_off_max_N:.0f} N), "
+        f"max dorsiflexion {pct(ph.max_dorsiflexion)}, "
         f"end of extension {pct(ph.end_of_extension)}",
         _balance_line(result),
         _limits_line(result),

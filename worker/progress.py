@@ -2,8 +2,8 @@
 
 Each report keeps the solver's keys (iteration, objective, stage, stages; and, from Model 2.0 on, `activity`,
 `num_nodes`, `starts`, `fraction`) and gains two in human terms: `text` ("Compiling the solver for 150 nodes (once)",
-"Trying 3 ways to rise", "Starting from the nearest known optimum" (an atlas point), "Refining the best at 100
-nodes"; "Solving" while the solver names no activity) and
+"Finding the rise on a coarse grid (30 nodes)", "Starting from a neighbouring solve" (a study's seed), "Refining
+the rise at 100 nodes"; "Solving" while the solver names no activity) and
 `fraction`, which never decreases over a solve (the solver's own when it gives one, else the stages done).
 """
 
@@ -18,9 +18,9 @@ from worker import store
 
 WORDS = {
     "compiling": "Compiling the solver for {num_nodes} nodes (once per node count)",
-    "searching": "Trying {starts} ways to rise",
-    "starting": "Starting from the nearest known optimum",
-    "refining": "Refining the best at {num_nodes} nodes",
+    "searching": "Finding the rise on a coarse grid ({num_nodes} nodes)",
+    "starting": "Starting from a neighbouring solve",
+    "refining": "Refining the rise at {num_nodes} nodes",
     None: "Solving",
 }
 

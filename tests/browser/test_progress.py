@@ -21,7 +21,7 @@ def test_progress_moves_forward_in_words(page, app_server, screenshots):
     page.add_init_script(RECORD)
     page.goto("/")
     page.wait_for_selector("body[data-presets='ready']")
-    # a scenario of its own: solved now, not from the cache, and far from the atlas' points (the scan of starts)
+    # a scenario of its own: solved now, not from the cache
     page.fill("#f-duration_s", "2.15")
     page.fill("#f-seat_height_pct", "92")
     page.fill("#f-label", "progress")
@@ -37,13 +37,16 @@ def test_progress_moves_forward_in_words(page, app_server, screenshots):
     assert page.locator("#progress-details").get_attribute("open") is None  # the IPOPT details are folded
     events = int(page.get_attribute("#progress", "data-progress-events"))
     final = page.inner_text("#progress-text")
-    res = httpx.post(f"{app_server.base_url}/api/v1/solves",
-                     json={"duration_s": 2.15, "seat_height_pct": 92, "num_nodes": NODES,
-                           "label": "progress"}).json()["result"]
+    res = httpx.post(
+        f"{app_server.base_url}/api/v1/solves",
+        json={"duration_s": 2.15, "seat_height_pct": 92, "num_nodes": NODES, "label": "progress"},
+    ).json()["result"]
     total = res["solver"].get("iterations_total") or res["solver"]["iterations_all_starts"]
-    assert final == f"Finished in {res['solver']['wall_time_s']:.2f} s: {total} IPOPT iterations in all", final
-    # the solver names its activities (model 2.0): the scan of starts in words, never IPOPT's
-    starts = len(res["solver"]["settings"]["start_holds_pct"])
-    assert events > 0 and f"Trying {starts} ways to rise…" in texts, texts
+    assert final == f"Finished in {res['solver']['wall_time_s']:.2f} s: {total} IPOPT iterations in all", (
+        final
+    )
+    # the solver names its activities: the coarse grid's solve in words, never IPOPT's
+    coarse = min(NODES, res["solver"]["settings"]["coarse_nodes"])
+    assert events > 0 and f"Finding the rise on a coarse grid ({coarse} nodes)…" in texts, texts
     assert page.eval_on_selector("#progress-bar", "b => b.value") == 1
     page.locator("#run").screenshot(path=str(screenshots / "progress-finished.png"))

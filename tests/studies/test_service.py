@@ -11,7 +11,8 @@ import math
 import httpx
 import pytest
 
-from solver.guess import STARTS
+from solver.settings import SETTINGS
+from solver.solve import start_name
 from tests.studies.conftest import STUDY_NODES
 from tests.studies.opensim_reader import read_storage
 from tests.support.polling import wait_finished, wait_study
@@ -108,9 +109,8 @@ def _path(study: dict, i: int, client: httpx.Client) -> str:
 
 @pytest.fixture(scope="module")
 def duration_studies(study_api) -> dict[bool, dict]:
-    """The same 3-point duration sweep without and with warm starts, both finished. Two fields off the default
-    (a knee weight of 2 and durations between the paper's) put every point farther from every atlas point than its
-    radius, the atlas' lines through the default included, so that the independent solves scan cold."""
+    """The same 3-point duration sweep without and with warm starts, both finished (a knee weight of 2 and
+    durations between the paper's)."""
     body = {
         "base": {"num_nodes": STUDY_NODES, "knee_effort_weight": 2.0},
         "sweep": [{"field": "duration_s", "values": [1.55, 2.05, 2.55]}],
@@ -146,7 +146,9 @@ def test_points_start_from_their_neighbour_under_ids_naming_it(duration_studies,
     assert used == [True, None, True], used
 
 
-def test_warm_starts_cut_iterations_against_the_same_study_without_them(duration_studies, sclient: httpx.Client):
+def test_warm_starts_cut_iterations_against_the_same_study_without_them(
+    duration_studies, sclient: httpx.Client
+):
     cold, warm_study = duration_studies[False], duration_studies[True]
     assert all(p["seed_id"] is None for p in cold["points"])
     assert cold["points"][1]["solve_id"] == warm_study["points"][1]["solve_id"]  # the anchor is shared
@@ -155,9 +157,9 @@ def test_warm_starts_cut_iterations_against_the_same_study_without_them(duration
     print("IPOPT iterations per duration, warm-started:", warm_it, "independent:", cold_it)
     seeded = [1.55, 2.55]
     paths = {_path(cold, i, sclient) for i in range(3)}
-    assert paths == {"atlas_far"}, paths  # what the warm starts are compared with: the far atlas start
-    # all iterations count, an abandoned warm start's too. Measured 96 against 129 since independent points start
-    # from the far atlas points (solver/walk.py); 33 against about 1000 when they scanned cold
+    assert paths == {"cold"}, paths  # what the warm starts are compared with: the solve from the guess
+    assert {_path(warm_study, i, sclient) for i in (0, 2)} == {"neighbour"}
+    # all iterations count, an abandoned warm start's too
     assert sum(warm_it[d] for d in seeded) < sum(cold_it[d] for d in seeded), (warm_it, cold_it)
 
 
@@ -182,9 +184,9 @@ def test_a_point_whose_seed_left_no_optimum_gets_the_full_strategy(study_redis, 
         "reason": "the seed solve has no stored optimum",
     }
     strategy = body["result"]["solver"]["strategy"]
-    # the full strategy: the atlas (a 2.0 s rise lies on its duration line) or the scan, not the seed
-    assert strategy["path"] in ("atlas", "atlas_far", "cold", "cold_after_atlas"), strategy["path"]
-    assert strategy["chosen"]["start"] in STARTS or strategy["chosen"]["start"].startswith("atlas")
+    # the full strategy from the guess, not the seed
+    assert strategy["path"] == "cold", strategy["path"]
+    assert strategy["chosen"]["start"] in {start_name(h) for h in SETTINGS.hold_shares}
 
 
 def test_unknown_study_is_404_and_invalid_studies_are_422(sclient: httpx.Client):
@@ -210,7 +212,9 @@ def test_unknown_study_is_404_and_invalid_studies_are_422(sclient: httpx.Client)
         },
     )
     assert r.status_code == 422 and "at most 50" in r.json()["errors"][0]["message"]
-    r = sclient.post("/api/v1/studies", json={"sweep": [{"field": "duration_s", "values": [1.3]}], "warm_start": "yes"})
+    r = sclient.post(
+        "/api/v1/studies", json={"sweep": [{"field": "duration_s", "values": [1.3]}], "warm_start": "yes"}
+    )
     assert r.status_code == 422 and r.json()["errors"][0] == {
         "field": "warm_start",
         "message": 'warm_start must be true or false, got "yes"',
