@@ -45,6 +45,21 @@ from worker.settings import WorkerSettings
 log = logging.getLogger("sts.worker")
 
 ALLOWED_FUNCTIONS = frozenset({store.TASK, store.SENSITIVITY_TASK, store.CAPABILITY_TASK})
+# Jobs that may hold a worker for many minutes (a capability question's probes, a sensitivity's re-solves): at
+# most one fewer of them run at once than there are workers (issue 25: two questions held both workers for six
+# minutes while another client's single solve waited). A slot is a lease in store.LONG_RUNNING_KEY, renewed with
+# the job's heartbeat: a killed worker's slot lapses.
+LONG_TASKS = frozenset({store.SENSITIVITY_TASK, store.CAPABILITY_TASK})
+LONG_LEASE_S = 90
+_TAKE_SLOT_LUA = """
+local t = redis.call('TIME')
+local now = tonumber(t[1]) + tonumber(t[2]) / 1e6
+redis.call('ZREMRANGEBYSCORE', KEYS[1], '-inf', now)
+if redis.call('ZSCORE', KEYS[1], ARGV[3]) then return 1 end
+if redis.call('ZCARD', KEYS[1]) >= tonumber(ARGV[1]) then return 0 end
+redis.call('ZADD', KEYS[1], now + tonumber(ARGV[2]), ARGV[3])
+return 1
+"""
 
 
 class JobRefused(Exception):
@@ -144,6 +159,8 @@ class StsWorker(Worker):
     _give_back_id: str | None = None
     _grace_timer: threading.Timer | None = None
     _worker_pid: int | None = None  # in a work horse: the worker that forked it
+    _long_job_id: str | None = None  # the long job this worker runs, holding a slot
+    _told_waiting: set[str] = set()
     saw_full = False  # Redis refused a write during this worker's run (run_worker then waits and rejoins)
     stop_asked = (
         False  # SIGTERM/SIGINT (RQ sets _stop_requested only when busy; idle it raises StopRequested)
@@ -186,6 +203,10 @@ class StsWorker(Worker):
     def maintain_heartbeats(self, job: Job, execution: Any) -> None:
         try:
             super().maintain_heartbeats(job, execution)
+            if self._long_job_id is not None:  # the long job's slot: its lease renewed with the heartbeat
+                self.connection.zadd(
+                    store.LONG_RUNNING_KEY, {self._long_job_id: time.time() + LONG_LEASE_S}, xx=True
+                )
         except _REDIS_DOWN as exc:
             self.log.warning(
                 "job %s: Redis unreachable (%s); the solve goes on, heartbeat skipped", job.id, exc
@@ -208,11 +229,55 @@ class StsWorker(Worker):
             ):
                 return None
             try:
-                return super().dequeue_job_and_maintain_ttl(timeout, max_idle_time)
+                result = super().dequeue_job_and_maintain_ttl(timeout, max_idle_time)
             except _REDIS_FULL as exc:
                 self._full("taking a job", exc)
+                continue
+            if result is None or result[0].func_name not in LONG_TASKS or self._take_long_slot(result[0].id):
+                return result
+            self._put_back(*result)  # every long slot is taken: the job waits behind the others
+
+    # --- long jobs (a capability question, a sensitivity) leave a worker to the plain solves -------------------
+    def _long_slots(self) -> int:
+        """How many long jobs may run at once: one worker in the service stays for the plain solves (at least
+        one slot, so a lone worker still answers questions)."""
+        live = len(worker_registration.get_keys(queue=self.queues[0]))
+        return max(1, live - 1)
+
+    def _take_long_slot(self, job_id: str) -> bool:
+        taken = self.connection.register_script(_TAKE_SLOT_LUA)(
+            keys=[store.LONG_RUNNING_KEY], args=[self._long_slots(), LONG_LEASE_S, job_id]
+        )
+        if taken:
+            self._long_job_id = job_id
+        return bool(taken)
+
+    def _put_back(self, job: Job, queue: Queue) -> None:
+        if job.id not in self._told_waiting:  # once per job (an idle worker puts it back every second)
+            self._told_waiting = {*list(self._told_waiting)[-50:], job.id}
+            self.log.info(
+                "job %s waits: every long-job slot is taken (one worker stays for the solves)", job.id
+            )
+        with self.connection.pipeline() as pipe:
+            pipe.lrem(queue.intermediate_queue_key, 1, job.id)
+            pipe.rpush(queue.key, job.id)
+            pipe.execute()
+        deadline = time.monotonic() + 1.0  # not at once: with only long jobs queued this loop would spin
+        while time.monotonic() < deadline and not (self._stop_requested or self.stop_asked):
+            time.sleep(0.1)
 
     def execute_job(self, job: Job, queue: Queue) -> None:
+        try:
+            self._execute_job(job, queue)
+        finally:
+            if self._long_job_id is not None:
+                try:
+                    self.connection.zrem(store.LONG_RUNNING_KEY, self._long_job_id)
+                except redis.exceptions.RedisError:
+                    pass  # the lease lapses by itself (LONG_LEASE_S)
+                self._long_job_id = None
+
+    def _execute_job(self, job: Job, queue: Queue) -> None:
         try:
             super().execute_job(job, queue)
         except _REDIS_DOWN as exc:

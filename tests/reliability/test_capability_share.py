@@ -5,13 +5,16 @@ answer then says so and is uncertain; RQ's timeout follows from the budget). Rea
 
 from __future__ import annotations
 
+import time
+
 import httpx
 import pytest
 from rq.job import Job
 from rq.serializers import JSONSerializer
 
-from tests.support.polling import wait_capability
+from tests.support.polling import poll_until_done, wait_capability
 from tests.support.processes import Procs
+from worker import store
 
 
 def _ask(client: httpx.Client, question: str, strength: float, probes: int) -> httpx.Response:
@@ -66,3 +69,27 @@ def test_a_question_keeps_to_its_time_budget(procs: Procs) -> None:
         assert result["budget"]["probes_not_started"] >= 1 and result["certain"] is False
         assert result["budget"]["spent_s"] < 5
         assert all(p["verdict"] == "not_found_in_budget" for p in result["probes"]), result["probes"]
+
+
+@pytest.mark.slow
+def test_long_jobs_leave_one_worker_to_the_solves(procs: Procs) -> None:
+    r = procs.redis()
+    conn = r.client()
+    procs.worker(r.url, prepare_nodes=None)
+    procs.worker(r.url, prepare_nodes=None)
+    # two workers: one long-job slot, here held by another question (a lease that does not lapse in this test)
+    conn.zadd(store.LONG_RUNNING_KEY, {"f" * 64: time.time() + 3600})
+    with httpx.Client(base_url=procs.api(r.url), timeout=10) as client:
+        cid = _ask(client, "lowest_seat", 31, 3).json()["id"]
+        sid = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 1.55}).json()["id"]
+        assert poll_until_done(client, sid, 180)["status"] in (
+            "finished",
+            "failed",
+        )  # a worker took the solve
+        assert client.get(f"/api/v1/capabilities/{cid}").json()["status"] == "queued"  # the question waited
+        conn.zrem(store.LONG_RUNNING_KEY, "f" * 64)  # the other question ends: this one runs
+        assert wait_capability(client, cid, 300)[-1]["status"] == "finished"
+        deadline = time.monotonic() + 10  # its slot is given back once the worker has recorded the job's end
+        while conn.zcard(store.LONG_RUNNING_KEY):
+            assert time.monotonic() < deadline, conn.zrange(store.LONG_RUNNING_KEY, 0, -1)
+            time.sleep(0.1)
