@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import logging
 import sys
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
+import redis.exceptions
 from fastapi import FastAPI
 from redis import Redis
 
@@ -21,6 +23,29 @@ from solver.version import MODEL_VERSION
 from worker import store
 
 
+def warn_about_memory(conn: Redis, max_queued_jobs: int) -> str | None:
+    """A warning when the Redis in use cannot hold the backlog cap below its reserve, or evicts what must not be
+    evicted (`sts serve` refuses such a Redis of its own; one given by STS_REDIS_URL is only warned about)."""
+    try:
+        info = conn.info("memory")
+    except redis.exceptions.RedisError:
+        return None  # not reachable yet: /health says so
+    maxmemory, policy = int(info.get("maxmemory", 0)), str(info.get("maxmemory_policy", ""))
+    if policy.startswith("allkeys"):
+        return (
+            f"Redis' maxmemory-policy is {policy}: under memory pressure it may evict queued jobs and RQ's "
+            "registries; use volatile-lru (docker-compose.yml, sts serve)"
+        )
+    need = store.min_maxmemory_bytes(max_queued_jobs)
+    if maxmemory and max_queued_jobs and maxmemory < need:
+        return (
+            f"Redis' maxmemory ({maxmemory / 2**20:.1f} MiB) is below {need / 2**20:.1f} MiB, what "
+            f"STS_MAX_QUEUED_JOBS = {max_queued_jobs} waiting jobs need with the workers' reserve: new work will be "
+            "refused (503 redis-full) before the backlog cap is reached"
+        )
+    return None
+
+
 @asynccontextmanager
 async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     s = get_settings()
@@ -31,6 +56,9 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         socket_connect_timeout=s.redis_timeout_s,
         health_check_interval=10,
     )
+    warning = warn_about_memory(app.state.redis, s.max_queued_jobs)
+    if warning is not None:
+        logging.getLogger("uvicorn.error").warning("STS Optimizer: %s", warning)
     yield
     app.state.redis.close()
 

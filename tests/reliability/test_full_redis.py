@@ -95,3 +95,13 @@ def test_workers_outlive_a_full_redis_and_health_says_degraded(procs: Procs) -> 
     for proc in (w, late):  # and they still stop when asked (SIGINT: RQ's warm shutdown)
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=20) == 0
+
+
+def test_the_api_warns_at_start_about_a_redis_too_small_for_the_backlog_cap(procs: Procs) -> None:
+    r = procs.redis(maxmemory="8mb")
+    procs.api(r.url)
+    deadline = time.monotonic() + 10
+    while "is below" not in (log := (procs.tmp / "api-0.log").read_text()):
+        assert time.monotonic() < deadline, log
+        time.sleep(0.1)
+    assert "STS_MAX_QUEUED_JOBS = 2000" in log and "503 redis-full" in log
