@@ -93,3 +93,20 @@ def test_long_jobs_leave_one_worker_to_the_solves(procs: Procs) -> None:
         while conn.zcard(store.LONG_RUNNING_KEY):
             assert time.monotonic() < deadline, conn.zrange(store.LONG_RUNNING_KEY, 0, -1)
             time.sleep(0.1)
+
+
+def test_a_sensitivity_is_charged_its_re_solves(procs: Procs) -> None:
+    from app.api.routes.sensitivity import SENSITIVITY_PARAMETERS, SENSITIVITY_SOLVES
+    from solver.sensitivity import parameters
+
+    assert SENSITIVITY_PARAMETERS == len(parameters())  # the one count the API may not import (layering)
+    r = procs.redis()
+    conn = r.client()
+    sid = "e" * 64  # a finished solve, as a worker stores it (the route reads its scenario and id)
+    scenario = {"num_nodes": 30, "duration_s": 1.5}
+    store.write_result(conn, sid, store.dumps({"scenario": scenario, "scenario_id": sid}), 600)
+    base = procs.api(r.url, STS_RATE_LIMIT_PER_MIN=str(SENSITIVITY_SOLVES))
+    with httpx.Client(base_url=base, timeout=10) as client:
+        assert client.post(f"/api/v1/solves/{sid}/sensitivity").status_code == 202
+        refused = client.post("/api/v1/solves", json={"num_nodes": 30, "duration_s": 1.5})
+        assert refused.status_code == 429, refused.text  # the minute went to the sensitivity's 57 solves

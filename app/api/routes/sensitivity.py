@@ -28,6 +28,10 @@ Output = Literal[
     "peak_torque_Nm:ankle", "peak_torque_Nm:knee", "peak_torque_Nm:hip", "peak_grf_N", "seat_off_s"
 ]
 OUTPUTS: tuple[str, ...] = get_args(Output)
+# What a sensitivity costs, as admission charges it (issue 25): the solve itself and two warm-started re-solves
+# (central differences) per model parameter, 28 of them (solver.sensitivity.parameters(); tests check the count).
+SENSITIVITY_PARAMETERS = 28
+SENSITIVITY_SOLVES = 1 + 2 * SENSITIVITY_PARAMETERS
 
 
 def _finished_scenario(conn: Any, sid: str) -> tuple[dict[str, Any], str]:
@@ -160,7 +164,9 @@ def create_sensitivity(
     if st["status"] == "finished":
         return JSONResponse(_body(sid, st, OUTPUTS[1]), status_code=200)
     if st["status"] in ("none", "failed"):
-        with admit(conn, client, settings, [store.sensitivity_job_id(plain)]):  # rate limit and caps: 429/503
+        job_id = store.sensitivity_job_id(plain)
+        # rate limit and caps (429/503), charged the solves it makes (admit clips a weight to the limits)
+        with admit(conn, client, settings, [job_id], weights={job_id: SENSITIVITY_SOLVES}):
             if st["status"] == "failed":
                 Job.fetch(
                     store.sensitivity_job_id(plain), connection=conn, serializer=JSONSerializer
