@@ -64,9 +64,11 @@ def _default_base() -> ScenarioCreate:
     return ScenarioCreate.model_validate({})
 
 
-SWEEP_RULES = ["give either values, or all three of start, stop and num (not values with any of them)"]
+SWEEP_RULES = [
+    "sweep: each axis gives either values, or all three of start, stop and num (not values with any of them)"
+]
 STUDY_RULES = [
-    "the two swept fields (when there are two) differ",
+    "sweep: the two swept fields (when there are two) differ",
     "every generated point is a valid scenario: each swept value lies in its field's range and obeys the "
     "scenario's rules with the base",
 ]

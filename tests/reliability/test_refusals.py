@@ -83,3 +83,38 @@ def test_a_refused_capability_question_leaves_no_definition_behind(procs: Procs)
         # the admitted one is there, and asking it again joins it (not charged: no 429 in this minute)
         again = client.post("/api/v1/capabilities", json=first)
         assert again.status_code == 202 and again.json()["status"] == "queued", again.text
+
+
+# Each rule the OpenAPI document states across fields, broken by a body every field of which is schema-valid.
+BROKEN_RULES = [
+    ("/api/v1/solves", {"assist_knee_pct": 20, "assist_profile": {"knee": {"points": [[0, 5], [100, 5]],
+                                                                            "limit_Nm": 10}}}, "assist_knee_pct"),
+    ("/api/v1/solves", {"knee_extensor_torque_Nm": 80}, "knee_extensor_torque_Nm"),
+    ("/api/v1/solves", {"knee_extensor_torque_Nm": 80, "knee_measured_angle_deg": 60, "knee_strength_pct": 50},
+     "knee_strength_pct"),
+    ("/api/v1/solves", {"assist_profile": {"knee": {"points": [[50, 5], [20, 5]], "limit_Nm": 10}}},
+     "assist_profile.knee"),
+    ("/api/v1/studies", {"sweep": [{"field": "seat_height_pct", "values": [80], "start": 70, "stop": 90, "num": 3}]},
+     "sweep"),
+    ("/api/v1/studies", {"sweep": [{"field": "seat_height_pct", "values": [80]},
+                                   {"field": "seat_height_pct", "values": [90]}]}, "sweep"),
+]  # fmt: skip
+
+
+def test_the_rules_across_fields_are_stated_in_the_openapi_document_and_enforced(
+    api_only: httpx.Client,
+) -> None:
+    schemas = api_only.get("/openapi.json").json()["components"]["schemas"]
+    for name in ("ScenarioCreate", "StudyCreate", "SweepAxisCreate", "CapabilityCreate"):
+        rules = schemas[name]["x-cross-field-rules"]
+        assert rules and all(isinstance(r, str) for r in rules), name
+        assert "Rules across fields" in schemas[name]["description"], name
+    stated = " ".join(
+        schemas["ScenarioCreate"]["x-cross-field-rules"] + schemas["StudyCreate"]["x-cross-field-rules"]
+    )
+    for path, body, field in BROKEN_RULES:
+        assert field.split(".")[0] in stated, field
+        resp = api_only.post(path, json=body)
+        assert resp.status_code == 422, (body, resp.text)
+        assert resp.headers["content-type"] == PROBLEM
+        assert field in resp.json()["detail"], (field, resp.json()["detail"])
