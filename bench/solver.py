@@ -67,19 +67,19 @@ def fresh(nodes: int, cache_dir: str | None = None) -> dict:
 def evaluation_share(nodes: int) -> float:
     """Share of IPOPT's wall time spent in function evaluations, on one cold stage of the default scenario."""
     from solver.conditions import conditions_for
-    from solver.guess import STARTS, guess
     from solver.scenario import Scenario
-    from solver.solve import prepare
+    from solver.settings import SETTINGS
+    from solver.solve import bounds, initial, prepare
 
     prep = prepare(nodes)
-    cond = conditions_for(Scenario(num_nodes=nodes), 0.004)
-    lbg, ubg = prep.problem.constraint_bounds(True)
+    cond = conditions_for(Scenario(num_nodes=nodes), SETTINGS.contact_width_m)
+    lbx, ubx, lbg, ubg = bounds(cond, prep.problem)
     t0 = time.perf_counter()
     prep.instances["cold"](
-        x0=guess(cond, STARTS["hold35"], 0.004),
-        p=cond.nlp_params(0.004),
-        lbx=cond.lbx,
-        ubx=cond.ubx,
+        x0=initial(cond, prep.problem, SETTINGS.hold_shares[0]),
+        p=cond.nlp_params(SETTINGS.contact_width_m),
+        lbx=lbx,
+        ubx=ubx,
         lbg=lbg,
         ubg=ubg,
     )

@@ -278,16 +278,17 @@ def solve_raw(
     starts: list[str] | None = None,
     seed: WarmSeed | None = None,
     holds: tuple[float, ...] | None = None,
+    direct: bool = False,
 ) -> RawSolution:
     """The coarse grid from the guess (or a seed), then the scenario's grid from the coarse optimum; raises
-    SolveFailed. `holds` replaces SETTINGS.hold_shares (the dense check of bench/phased.py); `starts` names
-    them as start_name does."""
+    SolveFailed. `holds` replaces SETTINGS.hold_shares and `starts` names them as start_name does; `direct` solves
+    on the scenario's grid alone, from the guess (the dense check of bench/model3.py)."""
     t0 = time.perf_counter()
     n = scenario.num_nodes
     if starts is not None:
         holds = tuple(int(name.removeprefix("hold")) / 100 for name in starts)
     holds = holds or SETTINGS.hold_shares
-    levels = [n] if n <= SETTINGS.coarse_nodes else [SETTINGS.coarse_nodes, n]
+    levels = [n] if n <= SETTINGS.coarse_nodes or direct else [SETTINGS.coarse_nodes, n]
     state = _Solve(progress, t0 + time_limit_s, t0, len(levels))
     first = prepare_grid(levels[0], progress)
     cond = shared_conditions(scenario.with_changes(num_nodes=levels[0]), SETTINGS.contact_width_m)
