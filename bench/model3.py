@@ -212,9 +212,8 @@ def main(argv: list[str] | None = None) -> int:
                 )
             for name, model in (("model 2.0", old), ("model 3.0", new)):
                 default, ratio = timing(model, args.repeats)
-                print(
-                    f"{name}: default scenario warm {default:.3f} s (median of {args.repeats}); t(400)/t(100) {ratio:.2f}"
-                )
+                warm = f"default scenario warm {default:.3f} s (median of {args.repeats})"
+                print(f"{name}: {warm}; t(400)/t(100) {ratio:.2f}")
             old.close()
             new.close()
         finally:
