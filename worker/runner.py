@@ -150,6 +150,13 @@ def wait_for_redis(conn: Redis, stop: Callable[[], bool] = lambda: False, cap_s:
     return False
 
 
+def _is_long(job: Job) -> bool:
+    try:
+        return job.func_name in LONG_TASKS
+    except Exception:  # a job whose data cannot be read: RQ fails it as it would
+        return False
+
+
 class StsWorker(Worker):
     """RQ's forking Worker with a short grace on the started-job heartbeat, a solve that rides out a Redis outage,
     and a shutdown that gives a running job back instead of spending one of its retries (module docstring)."""
@@ -162,9 +169,8 @@ class StsWorker(Worker):
     _long_job_id: str | None = None  # the long job this worker runs, holding a slot
     _told_waiting: set[str] = set()
     saw_full = False  # Redis refused a write during this worker's run (run_worker then waits and rejoins)
-    stop_asked = (
-        False  # SIGTERM/SIGINT (RQ sets _stop_requested only when busy; idle it raises StopRequested)
-    )
+    # SIGTERM/SIGINT seen (RQ sets _stop_requested only while busy; idle, it raises StopRequested instead)
+    stop_asked = False
     _full_logged_at = float("-inf")
 
     def _full(self, what: str, exc: Exception) -> None:
@@ -233,7 +239,7 @@ class StsWorker(Worker):
             except _REDIS_FULL as exc:
                 self._full("taking a job", exc)
                 continue
-            if result is None or result[0].func_name not in LONG_TASKS or self._take_long_slot(result[0].id):
+            if result is None or not _is_long(result[0]) or self._take_long_slot(result[0].id):
                 return result
             self._put_back(*result)  # every long slot is taken: the job waits behind the others
 
