@@ -101,7 +101,7 @@ def submit(conn: Redis, body: CapabilityCreate, settings: Settings, client: str)
         return current
     with admit(conn, client, settings, [cid], weights={cid: solves_charged(definition)}):
         try:
-            _enqueue(conn, cid, definition, body.max_probes, settings, ttl)
+            _enqueue(conn, cid, definition, body.max_probes, settings, ttl, client)
         except Exception:
             conn.delete(store.capability_key(cid))  # nothing was queued (Redis full, say): no handle stays
             conn.zrem(store.HANDLES_KEY, store.capability_key(cid))
@@ -140,7 +140,13 @@ def release_if_ended(conn: Redis, cid: str, status: str, settings: Settings) -> 
 
 
 def _enqueue(
-    conn: Redis, cid: str, definition: dict[str, Any], max_probes: int, settings: Settings, ttl: int | None
+    conn: Redis,
+    cid: str,
+    definition: dict[str, Any],
+    max_probes: int,
+    settings: Settings,
+    ttl: int | None,
+    client: str,
 ) -> None:
     # held (no TTL: never evicted) while the search runs; the worker releases it with the answer
     conn.set(store.capability_key(cid), json.dumps(definition))
@@ -164,4 +170,5 @@ def _enqueue(
         retry=Retry(max=settings.job_retries) if settings.job_retries > 0 else None,
         description=f"capability {definition['question']} {cid[:12]}",
         job_id=cid,
+        meta={store.JOB_CLIENT_META: client},  # a long job: workers share its slots per client
     )

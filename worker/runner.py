@@ -51,15 +51,46 @@ ALLOWED_FUNCTIONS = frozenset({store.TASK, store.SENSITIVITY_TASK, store.CAPABIL
 # the job's heartbeat: a killed worker's slot lapses.
 LONG_TASKS = frozenset({store.SENSITIVITY_TASK, store.CAPABILITY_TASK})
 LONG_LEASE_S = 90
+# KEYS: the running set, the owners hash. ARGV: slots, lease (s), job id, client, slots per client. 1: taken.
 _TAKE_SLOT_LUA = """
 local t = redis.call('TIME')
 local now = tonumber(t[1]) + tonumber(t[2]) / 1e6
-redis.call('ZREMRANGEBYSCORE', KEYS[1], '-inf', now)
+for _, gone in ipairs(redis.call('ZRANGEBYSCORE', KEYS[1], '-inf', now)) do
+  redis.call('ZREM', KEYS[1], gone)
+  redis.call('HDEL', KEYS[2], gone)
+end
 if redis.call('ZSCORE', KEYS[1], ARGV[3]) then return 1 end
 if redis.call('ZCARD', KEYS[1]) >= tonumber(ARGV[1]) then return 0 end
+local mine = 0
+for _, id in ipairs(redis.call('ZRANGE', KEYS[1], 0, -1)) do
+  if redis.call('HGET', KEYS[2], id) == ARGV[4] then mine = mine + 1 end
+end
+if mine >= tonumber(ARGV[5]) then return 0 end
 redis.call('ZADD', KEYS[1], now + tonumber(ARGV[2]), ARGV[3])
+redis.call('HSET', KEYS[2], ARGV[3], ARGV[4])
 return 1
 """
+
+
+def slots_per_client(slots: int) -> int:
+    """A client's share of the long-job slots: half of them, rounded up (so two clients asking at once each get
+    theirs; one client alone still uses more than one slot when there are three or more)."""
+    return max(1, -(-slots // 2))
+
+
+def take_long_slot(conn: Redis, job_id: str, client: str, slots: int) -> bool:
+    """Take a long-job slot for `job_id` of `client` (a lease of LONG_LEASE_S): False when every slot is taken,
+    or `client` holds its share already."""
+    script = conn.register_script(_TAKE_SLOT_LUA)
+    keys = [store.LONG_RUNNING_KEY, store.LONG_OWNERS_KEY]
+    return bool(script(keys=keys, args=[slots, LONG_LEASE_S, job_id, client, slots_per_client(slots)]))
+
+
+def give_back_long_slot(conn: Redis, job_id: str) -> None:
+    pipe = conn.pipeline(transaction=True)
+    pipe.zrem(store.LONG_RUNNING_KEY, job_id)
+    pipe.hdel(store.LONG_OWNERS_KEY, job_id)
+    pipe.execute()
 
 
 class JobRefused(Exception):
@@ -239,7 +270,7 @@ class StsWorker(Worker):
             except _REDIS_FULL as exc:
                 self._full("taking a job", exc)
                 continue
-            if result is None or not _is_long(result[0]) or self._take_long_slot(result[0].id):
+            if result is None or not _is_long(result[0]) or self._take_long_slot(result[0]):
                 return result
             self._put_back(*result)  # every long slot is taken: the job waits behind the others
 
@@ -250,19 +281,20 @@ class StsWorker(Worker):
         live = len(worker_registration.get_keys(queue=self.queues[0]))
         return max(1, live - 1)
 
-    def _take_long_slot(self, job_id: str) -> bool:
-        taken = self.connection.register_script(_TAKE_SLOT_LUA)(
-            keys=[store.LONG_RUNNING_KEY], args=[self._long_slots(), LONG_LEASE_S, job_id]
-        )
+    def _take_long_slot(self, job: Job) -> bool:
+        client = str((job.meta or {}).get(store.JOB_CLIENT_META) or "")
+        taken = take_long_slot(self.connection, job.id, client, self._long_slots())
         if taken:
-            self._long_job_id = job_id
-        return bool(taken)
+            self._long_job_id = job.id
+        return taken
 
     def _put_back(self, job: Job, queue: Queue) -> None:
         if job.id not in self._told_waiting:  # once per job (an idle worker puts it back every second)
             self._told_waiting = {*list(self._told_waiting)[-50:], job.id}
             self.log.info(
-                "job %s waits: every long-job slot is taken (one worker stays for the solves)", job.id
+                "job %s waits: every long-job slot is taken (one worker stays for the solves), or its client "
+                "holds its share",
+                job.id,
             )
         with self.connection.pipeline() as pipe:
             pipe.lrem(queue.intermediate_queue_key, 1, job.id)
@@ -278,7 +310,7 @@ class StsWorker(Worker):
         finally:
             if self._long_job_id is not None:
                 try:
-                    self.connection.zrem(store.LONG_RUNNING_KEY, self._long_job_id)
+                    give_back_long_slot(self.connection, self._long_job_id)
                 except redis.exceptions.RedisError:
                     pass  # the lease lapses by itself (LONG_LEASE_S)
                 self._long_job_id = None

@@ -19,6 +19,7 @@ This module imports nothing but redis and the standard library, so the web proce
 | `sts:capability:{id}`   | a capability question's definition (a handle)        | none while held, then result TTL |
 | `sts:handles`           | handles held while their work runs (key -> backstop) | none (never evicted)           |
 | `sts:long-running`      | long jobs running (id -> lease lapses at)            | none; members a 90 s lease     |
+| `sts:long-running:owners` | hash: a running long job's id -> its client        | none; fields go with the lease |
 | RQ's own keys           | queue `rq:queue:{QUEUE_NAME}`, job `rq:job:{id}`     | RQ's result/failure TTLs       |
 """
 
@@ -39,8 +40,11 @@ SENSITIVITY_TASK = "worker.sensitivity.run_sensitivity"
 
 
 RUNS_KEY = f"{PREFIX}:runs"
-# Long jobs running (worker.runner.LONG_TASKS): job id -> its lease lapses at (epoch s). No TTL: never evicted.
+# Long jobs running (worker.runner.LONG_TASKS): job id -> its lease lapses at (epoch s), and job id -> the client
+# whose request made it (the job's meta JOB_CLIENT_META). No TTL: never evicted.
 LONG_RUNNING_KEY = f"{PREFIX}:long-running"
+LONG_OWNERS_KEY = f"{PREFIX}:long-running:owners"
+JOB_CLIENT_META = "client"
 # Jobs admitted by the API and not yet queued (app/security.py admit): the global backlog cap counts them with the
 # queue and RQ's registries. No TTL, so that volatile-lru never evicts a reservation; each member lapses by its score.
 ADMITTING_KEY = f"{PREFIX}:admitting"

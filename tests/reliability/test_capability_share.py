@@ -110,3 +110,22 @@ def test_a_sensitivity_is_charged_its_re_solves(procs: Procs) -> None:
         assert client.post(f"/api/v1/solves/{sid}/sensitivity").status_code == 202
         refused = client.post("/api/v1/solves", json={"num_nodes": 30, "duration_s": 1.5})
         assert refused.status_code == 429, refused.text  # the minute went to the sensitivity's 57 solves
+
+
+def test_a_client_holds_at_most_its_share_of_the_long_job_slots(procs: Procs) -> None:
+    from worker.runner import give_back_long_slot, slots_per_client, take_long_slot
+
+    conn = procs.redis().client()
+    assert [slots_per_client(n) for n in (1, 2, 3, 4, 5)] == [1, 1, 2, 2, 3]
+    # four workers: three slots, two a client
+    assert take_long_slot(conn, "a1", "ip:a", 3) and take_long_slot(conn, "a2", "ip:a", 3)
+    assert not take_long_slot(conn, "a3", "ip:a", 3)  # a's share is taken: b's questions are not kept waiting
+    assert take_long_slot(conn, "b1", "ip:b", 3)
+    assert not take_long_slot(conn, "b2", "ip:b", 3)  # every slot is taken
+    assert take_long_slot(conn, "a1", "ip:a", 3)  # a job holding its slot keeps it (a heartbeat's look)
+    give_back_long_slot(conn, "a1")
+    assert take_long_slot(conn, "a3", "ip:a", 3)
+    # a lease that lapsed (its worker was killed) frees its slot and its owner
+    conn.zadd(store.LONG_RUNNING_KEY, {"b1": time.time() - 1})
+    assert take_long_slot(conn, "b2", "ip:b", 3)
+    assert conn.hget(store.LONG_OWNERS_KEY, "b1") is None

@@ -180,6 +180,7 @@ def create_sensitivity(
                     failure_ttl=settings.job_failure_ttl_s,
                     job_id=store.sensitivity_job_id(plain),
                     unique=True,
+                    meta={store.JOB_CLIENT_META: client},  # a long job: workers share slots per client
                 )
             except DuplicateJobError:
                 pass  # another client asked first: one computation
