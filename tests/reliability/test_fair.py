@@ -31,7 +31,7 @@ def test_rotating_unconfigured_keys_hits_the_limit_on_every_route_that_creates_w
     r = procs.redis()
     conn = r.client()
     base = procs.api(r.url, STS_RATE_LIMIT_PER_MIN="5", STS_CLIENT_MAX_QUEUED_JOBS="0")
-    done = _fake_finished(conn, {"num_nodes": 20, "duration_s": 3.3})
+    done = _fake_finished(conn, {"num_nodes": 20, "duration_s": 2.33})
     with httpx.Client(base_url=base, timeout=10) as client:
         codes = [
             client.post(
@@ -64,7 +64,7 @@ def test_rotating_unconfigured_keys_hits_the_limit_on_every_route_that_creates_w
             assert resp.status_code == 429, (path, resp.status_code, resp.text)
         assert Queue("sts-solves", connection=conn).count == queued
         # GETs and cache hits are never limited
-        assert client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 3.3}).status_code == 200
+        assert client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 2.33}).status_code == 200
 
 
 def test_the_global_backlog_cap_answers_503_and_health_reports_every_queue_state(procs: Procs) -> None:
@@ -121,6 +121,6 @@ def test_a_flood_from_one_client_stops_at_its_cap_while_another_clients_solve_ru
         assert body["status"] == "finished"
         # once the flood's jobs have ended, its cap frees up again
         again = client.post(
-            "/api/v1/solves", json={"num_nodes": 20, "duration_s": 3.9}, headers={"X-API-Key": "flood"}
+            "/api/v1/solves", json={"num_nodes": 20, "duration_s": 2.35}, headers={"X-API-Key": "flood"}
         )
         assert again.status_code == 202, again.text

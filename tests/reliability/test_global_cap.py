@@ -115,7 +115,7 @@ def test_concurrent_submissions_never_pass_the_global_cap(procs: Procs) -> None:
     assert queued >= CAP - 1, queued  # only a two-point study that did not fit may leave one place empty
     assert conn.zcard(store.ADMITTING_KEY) == 0  # every reservation released (the lapsed one dropped)
     with httpx.Client(base_url=bases[0], timeout=10) as client:
-        more = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 3.95})
+        more = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 2.395})
         assert more.status_code == (503 if queued == CAP else 202), more.text
 
 
@@ -145,7 +145,7 @@ def test_the_cap_holds_under_a_burst_and_admits_again_once_the_backlog_drains(pr
         first = _check_refusals(_burst(bases, 0))
     assert sampler.peak <= CAP and sum(_jobs_asked(resp) for resp in first) >= CAP - 1
     with httpx.Client(base_url=bases[1], timeout=10) as client:
-        refused = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 3.9})
+        refused = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 2.39})
         if _backlog(conn) == CAP:
             assert refused.status_code == 503 and int(refused.headers["Retry-After"]) >= 1
         procs.worker(r.url)
@@ -154,7 +154,7 @@ def test_the_cap_holds_under_a_burst_and_admits_again_once_the_backlog_drains(pr
             assert time.monotonic() < deadline, f"the backlog did not drain: {_backlog(conn)} waiting"
             time.sleep(0.2)
         # drained: new work is admitted again, and a second burst (the worker taking jobs meanwhile) keeps the cap
-        again = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 3.8})
+        again = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 2.38})
         assert again.status_code == 202, again.text
     with Sampler(conn) as sampler:
         second = _check_refusals(_burst(bases, 100))

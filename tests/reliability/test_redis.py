@@ -103,6 +103,6 @@ def test_workers_ride_out_a_redis_crash_and_take_the_next_job(procs: Procs) -> N
         while client.get("/api/v1/health").status_code != 200:
             assert time.monotonic() < deadline, "the API did not recover after Redis came back"
             time.sleep(0.2)
-        sid = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 3.3}).json()["id"]
+        sid = client.post("/api/v1/solves", json={"num_nodes": 20, "duration_s": 2.3}).json()["id"]
         assert poll_until_done(client, sid, 60)["status"] == "finished"
     assert w.poll() is None  # the same worker process, never restarted
