@@ -43,6 +43,7 @@ SUPERVISOR_PID_ENV = (
     "STS_SUPERVISOR_PID"  # a worker watches this pid (worker.runner): gone, it gives its job back
 )
 REDIS_PIDFILE = "sts-redis.pid"  # in the data directory: the Redis using its append-only file
+SERVE_PIDFILE = "sts-serve.pid"  # in a temporary Redis directory: the sts serve it belongs to
 
 
 def check_maxmemory(maxmemory: str, max_queued_jobs: int) -> str | None:
@@ -73,6 +74,25 @@ def _pid_alive(pid: int) -> bool:
         return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
     except (OSError, IndexError):
         return True
+
+
+def remove_orphaned_temp_dirs(parent: str | None = None) -> list[str]:
+    """Remove the temporary Redis directories of services that were killed (kill -9 leaves no `finally` to remove
+    them): those whose Redis pid file names a process that has ended. A directory without a pid file may be one
+    being started right now, and is left alone."""
+    removed = []
+    for path in Path(parent or tempfile.gettempdir()).glob("sts-redis-*"):
+        pids = []
+        for name in (SERVE_PIDFILE, REDIS_PIDFILE):  # Redis removes its own when it stops cleanly
+            try:
+                pids.append(int((path / name).read_text().strip() or 0))
+            except (OSError, ValueError):
+                pids.append(0)
+        serve_pid, redis_pid = pids
+        if serve_pid and not _pid_alive(serve_pid) and not (redis_pid and _pid_alive(redis_pid)):
+            shutil.rmtree(path, ignore_errors=True)
+            removed.append(str(path))
+    return removed
 
 
 def wait_until_free(host: str, port: int, workdir: str | None, timeout_s: float = 20.0) -> str | None:
@@ -179,7 +199,9 @@ def start_redis(
         Path(data_dir).mkdir(parents=True, exist_ok=True)
         workdir = data_dir
     else:
+        remove_orphaned_temp_dirs()
         tmp = workdir = tempfile.mkdtemp(prefix="sts-redis-")
+        (Path(tmp) / SERVE_PIDFILE).write_text(str(os.getpid()))  # whose it is, for a later clean-up
     # AOF in the temporary directory too: if Redis dies, the supervisor restarts it on the same files
     cmd = [exe, *redis_server_args(port, workdir, True, password, maxmemory)]
     cmd += ["--pidfile", str(Path(workdir) / REDIS_PIDFILE)]  # a restart waits for this Redis to be gone

@@ -123,3 +123,19 @@ def test_sts_serve_refuses_a_maxmemory_too_small_for_the_backlog_cap(tmp_path: P
     text = log.read_text()
     assert "too small for STS_MAX_QUEUED_JOBS" in text and "MiB" in text, text
     assert not (tmp_path / "d" / "appendonlydir").exists()  # nothing was started
+
+
+def test_a_restart_removes_the_temporary_redis_directories_of_killed_services(tmp_path: Path) -> None:
+    from worker.serve import REDIS_PIDFILE, SERVE_PIDFILE, remove_orphaned_temp_dirs
+
+    gone = subprocess.Popen(["true"])
+    gone.wait()  # a pid that has ended
+    killed, running, starting = (tmp_path / f"sts-redis-{n}" for n in ("killed", "running", "starting"))
+    for d in (killed, running, starting):
+        d.mkdir()
+        (d / "appendonly.aof").write_text("x")
+    (killed / SERVE_PIDFILE).write_text(str(gone.pid))  # its Redis stopped cleanly: no pid file of its own
+    (running / SERVE_PIDFILE).write_text(str(os.getpid()))
+    (running / REDIS_PIDFILE).write_text(str(gone.pid))
+    assert remove_orphaned_temp_dirs(str(tmp_path)) == [str(killed)]
+    assert not killed.exists() and running.exists() and starting.exists()
