@@ -33,6 +33,7 @@ SweepField = Literal[
     "seat_height_pct",
     "knee_effort_weight",
     "knee_strength_pct",
+    "strength_pct",
     "trunk_flexion_deg",
     "body_mass_kg",
     "body_height_m",

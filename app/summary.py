@@ -12,7 +12,7 @@ from typing import Any
 
 from app.literature import PEAK_EXTENSOR_PER_LEG, SEAT_OFF_PCT
 from solver.result import DIRECTION_NAMES, Result
-from solver.strength import STRENGTH_FIELDS, peak_extensor_Nm
+from solver.strength import STRENGTH_FIELDS
 
 WORDING = {
     "hardest": (
@@ -63,13 +63,13 @@ WORDING = {
         "a real person would lose balance."
     ),
     "assist": "The device at the {joint} takes {value:.0f} % off the person's peak {joint} torque.",
-    "strength": "Strength used: {knee}; {hip}.",
+    "strength": "Strength used: {knee}; {hip} (norm: {norm}, Anderson et al. 2007, scaled to the body).",
     "strength_measured": (
         "the {joint} as measured, {torque:g} N·m per leg at {angle:g} deg of flexion, which is {peak:.0f} N·m for "
-        "both legs at its strongest angle (cosine torque-angle relationship, after Anderson et al. 2007)"
+        "both legs at its strongest angle (the norm's torque-angle relationship)"
     ),
-    "strength_pct": "the {joint} at {pct:g} % of a healthy adult's strength",
-    "strength_healthy": "the {joint} at a healthy adult's strength",
+    "strength_pct": "the {joint} at {pct:g} % of the norm's strength",
+    "strength_healthy": "the {joint} at the norm's strength",
     "strength_limit": ", an extensor limit of {limit:.0f} N·m for both legs",
     "cmp_range": "{what} ranges from {lo} ({lo_label}) to {hi} ({hi_label}).",
     "cmp_same": "{what} is {value} in every solve.",
@@ -191,15 +191,20 @@ def _strength_part(result: Result, joint: str) -> str:
     scenario = result.scenario
     torque_field, angle_field = STRENGTH_FIELDS[joint]
     torque, angle = scenario.get(torque_field), scenario.get(angle_field)
-    pct = scenario.get("knee_strength_pct", 100.0) if joint == "knee" else 100.0
+    pct = scenario.get("strength_pct", 100.0) * (
+        scenario.get("knee_strength_pct", 100.0) if joint == "knee" else 100.0
+    )
+    pct /= 100.0
+    limits = result.torque_limits_Nm.get(joint)
     if torque is not None and angle is not None:
-        peak = peak_extensor_Nm(joint, float(torque), float(angle))
+        peak = (
+            limits.max_Nm if limits is not None else float("nan")
+        )  # the solver's own mapping (solver/person.py)
         text = WORDING["strength_measured"].format(joint=joint, torque=torque, angle=angle, peak=peak)
     elif pct != 100.0:
         text = WORDING["strength_pct"].format(joint=joint, pct=pct)
     else:
         text = WORDING["strength_healthy"].format(joint=joint)
-    limits = result.torque_limits_Nm.get(joint)
     if limits is not None and torque is None:  # a measured strength already says its bound
         text += WORDING["strength_limit"].format(limit=limits.max_Nm)
     return text
@@ -207,8 +212,12 @@ def _strength_part(result: Result, joint: str) -> str:
 
 def _strength(result: Result) -> str:
     """Which strength the solve used, at the knee and the hip: measured (and what the model made of it), a share of
-    a healthy adult's, or a healthy adult's."""
-    return WORDING["strength"].format(knee=_strength_part(result, "knee"), hip=_strength_part(result, "hip"))
+    the norm's, or the norm's; and which norm (sex and age group)."""
+    sex, age = result.scenario.get("sex", "male"), result.scenario.get("age_group", "young")
+    norm = f"{'a' if age != 'older' else 'an'} {age} {'man' if sex == 'male' else 'woman'}"
+    return WORDING["strength"].format(
+        knee=_strength_part(result, "knee"), hip=_strength_part(result, "hip"), norm=norm
+    )
 
 
 def solve_summary(result: Result) -> dict[str, Any]:

@@ -44,11 +44,11 @@ from solver.exceptions import SolveFailed
 from solver.scenario import Scenario
 
 def measure(fields):
-    sc = Scenario(**fields)
     t0 = time.perf_counter()
     try:
+        sc = Scenario(**fields)
         sol = solve(sc)
-    except SolveFailed as e:
+    except (SolveFailed, ValueError) as e:
         return {"ok": False, "t": time.perf_counter() - t0, "why": str(e)}
     t = time.perf_counter() - t0
     bw = sol.weight_N

@@ -25,21 +25,13 @@ import numpy as np
 
 from solver.body import FLOOR_FRICTION, JOINTS, N_LINKS, SEAT_FRICTION, Body, Foot, body_for, foot_for
 from solver.dynamics import LAYOUT, SEAT_ALPHA_PER_M, SEAT_BETA_NS_M, body_params, continuous_functions
+from solver.person import extremes_Nm, strength_params
 from solver.problem import ABS_TO_ANAT, ANAT_TO_ABS, U_SCALE_NM, ParameterViews, VariableViews
 from solver.scenario import Scenario
 from solver.settings import SETTINGS
-from solver.strength import measured_bounds
 
 DEG = np.pi / 180.0
 
-# Torque bounds of a plausible adult, both legs summed, N m (lower = flexor/backward, upper = forward sense
-# of u).
-# Orders of magnitude of published isometric maxima of young adults (e.g. Anderson et al. 2007, J Biomech 40:
-# 3105; trunk: McGill 1997): ankle plantarflexion 300 / dorsiflexion 100, knee extension 400 / flexion 200,
-# hip extension 400 / flexion 200, lumbar and thoracic 300, neck 60. In the sign of u: plantarflexion,
-# hip/trunk/neck extension are negative u; knee extension is positive u.
-TORQUE_LOWER_NM = np.array([-300.0, -200.0, -400.0, -300.0, -300.0, -60.0])
-TORQUE_UPPER_NM = np.array([100.0, 400.0, 200.0, 300.0, 300.0, 60.0])
 KNEE = JOINTS.index("knee")
 HIP = JOINTS.index("hip")
 # u -> extensor-positive torque, per joint (ankle: plantarflexion positive = -u1; knee extension = +u2; hip,
@@ -111,6 +103,8 @@ class Conditions:
             cost_scale=COST_SCALE,
             seat_alpha=self.seat_alpha,
             seat_beta=self.seat_beta,
+            strength=strength_params(s),
+            person_share=1.0 - assist_shares(s),
             **variant_params(s, self.body, self.base_of_support),
         )
 
@@ -297,19 +291,23 @@ def device_torques(scenario: Scenario, pct: np.ndarray | None = None) -> np.ndar
 
 
 def torque_bounds(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """Bounds on the joint torque u (person plus device): the person's bounds / (1 - the device's share)."""
-    lower, upper = TORQUE_LOWER_NM.copy(), TORQUE_UPPER_NM.copy()
-    share = scenario.knee_strength_pct / 100.0
-    lower[KNEE] *= share
-    upper[KNEE] *= share
-    # A measured extensor torque (solver/strength.py) sets the extension bound; the flexion bound keeps its ratio.
-    for joint, bound_nm in measured_bounds(scenario.measured_strength()).items():
-        i = JOINTS.index(joint)
-        ratio = bound_nm / abs(EXTENSOR_SIGN[i] * (upper[i] if EXTENSOR_SIGN[i] > 0 else lower[i]))
-        lower[i] *= ratio
-        upper[i] *= ratio
+    """Bounds on the joint torque u (person plus device): the most the person's joints give at any angle and
+    speed (solver/person.py; the NLP's strength rows hold the torque at each angle and speed) / (1 - the device's
+    share)."""
+    lower, upper = person_bounds_Nm(scenario, extremes_Nm(scenario))
     person = 1.0 - assist_shares(scenario)
     return lower / person, upper / person
+
+
+def person_bounds_Nm(
+    scenario: Scenario, by_direction: dict[tuple[str, str], float]
+) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) on u from per-direction magnitudes: the extensors bound +u at the knee and -u elsewhere."""
+    lower, upper = np.zeros(N_LINKS), np.zeros(N_LINKS)
+    for i, joint in enumerate(JOINTS):
+        ext, flex = by_direction[(joint, "extensor")], by_direction[(joint, "flexor")]
+        lower[i], upper[i] = (-flex, ext) if EXTENSOR_SIGN[i] > 0 else (-ext, flex)
+    return lower, upper
 
 
 def torque_bound_grid(scenario: Scenario, pct: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:

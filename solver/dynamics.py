@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from solver import strength_norm
 from solver.body import GRAVITY_M_S2, N_LINKS, Body
 
 # Seat constants (model.md, "The seat"; measured to support the seated body with about 4 mm penetration);
@@ -63,6 +64,9 @@ SEAT_X_PAPER_SATURATION_M = 0.004
 SEAT_FAR_M = 0.02
 # Smooth max(F, 0): the damper must never pull the hip down into the seat.
 SEAT_FORCE_SMOOTH_N = 1.0
+# u -> the extensor's sign per joint (solver.conditions.EXTENSOR_SIGN, defined here for the strength rows).
+EXTENSOR_SIGN_U = strength_norm.U_EXTENSOR_SIGN
+STRENGTH_ROW_SCALE_NM = 100.0  # the strength rows in hundreds of N m, as the NLP sees torques
 
 
 class ParamLayout:
@@ -94,6 +98,9 @@ class ParamLayout:
         ("ankle_h", 1),
         ("feet_mass", 1),
         ("feet_com_x", 1),
+        # the person's strength (solver/strength_norm.py): per joint, extensor then flexor, STRENGTH_FIELDS each
+        ("strength", N_LINKS * 2 * 7),
+        ("person_share", N_LINKS),  # the share of u the person supplies (1 - a share device's share)
     )
 
     def __init__(self) -> None:
@@ -139,6 +146,12 @@ class Symbols:
     u: ca.SX
     p: ca.SX
     par: dict[str, ca.SX]
+
+
+def _anatomical(theta: ca.SX) -> ca.SX:
+    """Anatomical angles (dorsiflexion, knee, hip, lumbar, thoracic, neck flexion) of absolute link angles."""
+    rel = [theta[0], theta[0] - theta[1]] + [theta[i] - theta[i - 1] for i in range(2, N_LINKS)]
+    return ca.vertcat(*rel)
 
 
 def _unit(theta: ca.SX) -> ca.SX:
@@ -232,6 +245,44 @@ def body_weight(par: dict[str, ca.SX]) -> ca.SX:
 
 
 FLOOR_ROWS = ("cop_after_heel", "cop_before_toe", "friction_forward", "friction_backward")
+
+# Per joint and direction in the parameter block "strength": the available torque's isometric peak (N m, both
+# legs summed at the ankle, knee and hip) and the shape of its angle and velocity factors (strength_norm).
+STRENGTH_FIELDS = ("peak_Nm", "c2", "c3", "c4", "c5", "eccentric_plateau", "eccentric_scale_rad_s")
+STRENGTH_ROWS = 2 * N_LINKS  # per interval: each joint's extensors, then its flexors, >= 0
+
+
+@dataclass
+class _Coefficients:
+    """One joint's one direction as strength_norm's functions read it, from the NLP's parameters."""
+
+    c2: ca.SX
+    c3: ca.SX
+    c4: ca.SX
+    c5: ca.SX
+    eccentric_plateau: ca.SX
+    eccentric_scale_rad_s: ca.SX
+
+
+def strength_rows(r: ca.SX, rdot: ca.SX, person: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
+    """The person's torque within their strength at angle r and speed rdot (anatomical, rad and rad/s): per joint
+    (available extensor torque - the extensor torque used) / U and (available flexor torque - the flexor torque
+    used) / U, each >= 0. person is the person's torque in the sign of u (EXTENSOR_SIGN gives the extensor's)."""
+    k = len(STRENGTH_FIELDS)
+    block = par["strength"]
+    ext_rows: list[ca.SX] = []
+    flex_rows: list[ca.SX] = []
+    for i in range(N_LINKS):
+        extensor_used = EXTENSOR_SIGN_U[i] * person[i]
+        for d, rows in ((0, ext_rows), (1, flex_rows)):
+            base = (2 * i + d) * k
+            peak = block[base]
+            c = _Coefficients(*(block[base + j] for j in range(1, k)))
+            shortening = -rdot[i] if d == 0 else rdot[i]
+            available = peak * strength_norm.available_share(c, r[i], shortening, xp=ca)
+            used = extensor_used if d == 0 else -extensor_used
+            rows.append((available - used) / STRENGTH_ROW_SCALE_NM)
+    return ca.vertcat(*ext_rows, *flex_rows)  # type: ignore[no-any-return]
 
 
 def floor_rows(grf: ca.SX, moment: ca.SX, par: dict[str, ca.SX]) -> ca.SX:
@@ -364,6 +415,10 @@ def interval_function() -> ca.Function:
     moment_b = -par["ankle_h"] * grf_b[0] + half_feet
     fa = floor_rows(grf_a, moment_a, par)
     fb = floor_rows(grf_b, moment_b, par)
+    # --- the person's strength at the interval's midpoint: angle, speed and torque
+    r_mid, r_rate = _anatomical(q_mid), _anatomical(v_mid)
+    person_mid = par["person_share"] * 0.5 * (u0 + u1) - 0.5 * (d0 + d1)
+    strength = strength_rows(r_mid, r_rate, person_mid, par)
     # --- the cost
     person0, person1 = u0 - d0, u1 - d1
     effort = 0.5 * h * (ca.dot(par["alpha"], person0**2) + ca.dot(par["alpha"], person1**2))
@@ -372,7 +427,7 @@ def interval_function() -> ca.Function:
     return ca.Function(
         "interval",
         [q0, q1, u0, u1, d0, d1, p],
-        [a, b, cost, fa, fb, seat],
+        [a, b, cost, fa, fb, seat, strength],
         ["q0", "q1", "u0", "u1", "d0", "d1", "p"],
-        ["a", "b", "cost", "fa", "fb", "seat"],
+        ["a", "b", "cost", "fa", "fb", "seat", "strength"],
     )

@@ -31,7 +31,7 @@ import casadi as ca
 import numpy as np
 
 from solver.body import N_LINKS
-from solver.dynamics import LAYOUT, interval_function
+from solver.dynamics import LAYOUT, STRENGTH_ROWS, interval_function
 from solver.problem import (
     ANAT_TO_ABS,
     MAX_PENETRATION_M,
@@ -82,8 +82,9 @@ class PhasedViews:
 
 @dataclass(frozen=True)
 class PhasedRows:
-    """g: node rows (N+1, 10) as in solver.problem, then the penetration of every node (N+1), then the step rows:
-    equal steps within each phase (N-2... rows) and the duration row."""
+    """g: node rows (N+1, 10) as in solver.problem, then the penetration of every node (N+1), then the step rows
+    (equal steps within each phase, and the duration row), then each interval's strength rows (>= 0: the person's
+    torque within their strength at the interval's midpoint, solver.dynamics.strength_rows)."""
 
     num_intervals: int
     seated: int
@@ -97,8 +98,12 @@ class PhasedRows:
         return (self.seated - 1) + (self.num_intervals - self.seated - 1) + 1
 
     @property
-    def size(self) -> int:
+    def first_strength_row(self) -> int:
         return self.num_node_rows + self.num_intervals + 1 + self.num_step_rows
+
+    @property
+    def size(self) -> int:
+        return self.first_strength_row + STRENGTH_ROWS * self.num_intervals
 
     def bounds(self, balanced: bool) -> tuple[np.ndarray, np.ndarray]:
         n, n1 = self.num_intervals, self.seated
@@ -114,9 +119,10 @@ class PhasedRows:
         pen_hi[:n1] = 1.0  # ... at most MAX_PENETRATION_M deep
         # node n1: penetration 0 (unloaded); standing up: above the seat
         steps = np.zeros(self.num_step_rows)
+        strength = np.zeros(STRENGTH_ROWS * n)
         return (
-            np.concatenate([lo.ravel(), pen_lo, steps]),
-            np.concatenate([hi.ravel(), pen_hi, steps]),
+            np.concatenate([lo.ravel(), pen_lo, steps, strength]),
+            np.concatenate([hi.ravel(), pen_hi, steps, np.full(strength.size, np.inf)]),
         )
 
 
@@ -161,7 +167,7 @@ def build_phased(num_intervals: int, seated: int) -> PhasedProblem:
     eta = grid[2 * N_LINKS, :]
     pars = _interval_params(par, eta[:, :n], n1, n)
     interval = interval_function().map(n, "serial")
-    a, b, cost, fa, fb, _ = interval(
+    a, b, cost, fa, fb, _, strength = interval(
         q[:, :n], q[:, 1:], u[:, :n], u[:, 1:], device[:, :n], device[:, 1:], pars
     )
     residual_scale = 1.0 / (par[_H] * U_SCALE_NM)
@@ -179,5 +185,10 @@ def build_phased(num_intervals: int, seated: int) -> PhasedProblem:
         ca.vec(eta[:, n1 + 1 : n] - eta[:, n1 : n - 1]),
         n1 * eta[:, 0] + (n - n1) * eta[:, n1] - n,
     )
-    nlp = {"x": w, "p": p, "f": ca.sum2(cost), "g": ca.vertcat(ca.vec(g), ca.vec(pen), steps)}
+    nlp = {
+        "x": w,
+        "p": p,
+        "f": ca.sum2(cost),
+        "g": ca.vertcat(ca.vec(g), ca.vec(pen), steps, ca.vec(strength)),
+    }
     return PhasedProblem(n, n1, nlp)

@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 
 from solver.body import N_LINKS
-from solver.dynamics import LAYOUT, interval_function
+from solver.dynamics import LAYOUT, STRENGTH_ROWS, interval_function
 from solver.phased import _H, _SEAT_ON, NODE_VARS, PhasedProblem, PhasedRows
 from solver.problem import ANAT_TO_ABS, MAX_PENETRATION_M, ROWS_PER_NODE, U_SCALE_NM, ParameterViews
 
@@ -36,14 +36,15 @@ def _interval_in_z(z: ca.SX, d0: ca.SX, d1: ca.SX, p: ca.SX, on: ca.SX):  # type
     eta0 = z[2 * N_LINKS]
     q1 = a_mat @ z[NODE_VARS : NODE_VARS + N_LINKS]
     u1 = U_SCALE_NM * z[NODE_VARS + N_LINKS : NODE_VARS + 2 * N_LINKS]
-    a, b, cost, fa, fb, _ = interval_function()(q0, q1, u0, u1, d0, d1, _with_step(p, eta0, on))
+    a, b, cost, fa, fb, _, strength = interval_function()(q0, q1, u0, u1, d0, d1, _with_step(p, eta0, on))
     scale = 1.0 / (par["h"] * U_SCALE_NM)
 
     def pen(q: ca.SX) -> ca.SX:
         hip_y = par["length"][0] * ca.cos(q[0]) + par["length"][1] * ca.cos(q[1])
         return (par["y_seat"] - hip_y) / MAX_PENETRATION_M
 
-    return ca.vertcat(a * scale, fa * eta0), ca.vertcat(b * scale, fb * eta0), cost, pen(q0), pen(q1)
+    rows_a, rows_b = ca.vertcat(a * scale, fa * eta0), ca.vertcat(b * scale, fb * eta0)
+    return rows_a, rows_b, cost, pen(q0), pen(q1), strength
 
 
 def _on_row(problem: PhasedProblem) -> ca.DM:
@@ -59,10 +60,12 @@ def _block_function() -> tuple[ca.Function, ca.Sparsity]:
     lam_a = ca.SX.sym("lam_a", ROWS_PER_NODE)
     lam_b = ca.SX.sym("lam_b", ROWS_PER_NODE)
     sigma, first, mu0, mu1 = ca.SX.sym("sigma"), ca.SX.sym("first"), ca.SX.sym("mu0"), ca.SX.sym("mu1")
-    a, b, cost, pen0, pen1 = _interval_in_z(z, d0, d1, p, on)
+    lam_s = ca.SX.sym("lam_s", STRENGTH_ROWS)
+    a, b, cost, pen0, pen1, strength = _interval_in_z(z, d0, d1, p, on)
     lag = sigma * cost + ca.dot(lam_a, a) + ca.dot(lam_b, b) + first * mu0 * pen0 + mu1 * pen1
+    lag += ca.dot(lam_s, strength)
     hess = ca.hessian(lag, z)[0]
-    inputs = [z, d0, d1, p, on, lam_a, lam_b, sigma, first, mu0, mu1]
+    inputs = [z, d0, d1, p, on, lam_a, lam_b, sigma, first, mu0, mu1, lam_s]
     return ca.Function("interval_hessian", inputs, [ca.vec(hess.nz[:])]), hess.sparsity()
 
 
@@ -103,6 +106,7 @@ def hessian_of_lagrangian(problem: PhasedProblem) -> ca.Function:
     z = ca.vertcat(grid[:, :n], grid[:, 1:])
     lam = ca.reshape(lam_g[:n_dyn], ROWS_PER_NODE, n + 1)
     mu = ca.transpose(lam_g[n_dyn : n_dyn + n + 1])
+    lam_s = ca.reshape(lam_g[rows.first_strength_row :], STRENGTH_ROWS, n)
     first = ca.DM.zeros(1, n)
     first[0] = 1.0
     block, local = _block_function()
@@ -118,6 +122,7 @@ def hessian_of_lagrangian(problem: PhasedProblem) -> ca.Function:
         first,
         mu[:, :n],
         mu[:, 1:],
+        lam_s,
     )
     sp, scatter = _triu_scatter(n, local)
     hess = ca.MX(sp, ca.mtimes(scatter, ca.vec(blocks)))
@@ -155,13 +160,13 @@ def jacobian_of_constraints(problem: PhasedProblem) -> ca.Function:
     z = ca.vertcat(grid[:, :n], grid[:, 1:])
     zs, ps, on = ca.SX.sym("z", BLOCK), ca.SX.sym("p", LAYOUT.size), ca.SX.sym("on")
     d = ca.SX.zeros(N_LINKS)  # the constraints do not depend on the device torques
-    a, b, _, pen0, pen1 = _interval_in_z(zs, d, d, ps, on)
-    ja, jb, jp, jl = (ca.jacobian(e, zs) for e in (a, b, pen0, pen1))
+    a, b, _, pen0, pen1, strength = _interval_in_z(zs, d, d, ps, on)
+    ja, jb, jp, jl, js = (ca.jacobian(e, zs) for e in (a, b, pen0, pen1, strength))
     block = ca.Function(
-        "interval_jacobian", [zs, ps, on], [ca.vertcat(*(ca.vec(j.nz[:]) for j in (ja, jb, jp)))]
+        "interval_jacobian", [zs, ps, on], [ca.vertcat(*(ca.vec(j.nz[:]) for j in (ja, jb, jp, js)))]
     )
     last = ca.Function("last_pen_jacobian", [zs, ps, on], [ca.vec(jl.nz[:])])
-    per_block = ja.nnz() + jb.nnz() + jp.nnz()
+    per_block = ja.nnz() + jb.nnz() + jp.nnz() + js.nnz()
     rows, cols, src = [], [], []
     for k in range(n):
         off, base = NODE_VARS * k, per_block * k
@@ -169,6 +174,7 @@ def jacobian_of_constraints(problem: PhasedProblem) -> ca.Function:
             (ja, ROWS_PER_NODE * k, 0),
             (jb, ROWS_PER_NODE * (k + 1), ja.nnz()),
             (jp, n_dyn + k, ja.nnz() + jb.nnz()),
+            (js, rows_v.first_strength_row + STRENGTH_ROWS * k, ja.nnz() + jb.nnz() + jp.nnz()),
         ):
             i, c = (np.array(v) for v in j.sparsity().get_triplet())
             rows.append(row0 + i)

@@ -31,7 +31,7 @@ import casadi as ca
 import numpy as np
 
 from solver.body import N_LINKS
-from solver.dynamics import FLOOR_ROWS, LAYOUT, interval_function
+from solver.dynamics import FLOOR_ROWS, LAYOUT
 
 U_SCALE_NM = 100.0  # torques are hundreds of N m: the NLP sees u / U_SCALE
 # The hip may not sink more than this into the seat: keeps IPOPT out of the exponential spring's far range.
@@ -104,93 +104,3 @@ class ParameterViews:
     def symbolic(self, p: ca.MX) -> tuple[ca.MX, ca.MX]:
         """(LAYOUT params, D as 6 x (N+1)) of a symbolic p."""
         return p[: LAYOUT.size], ca.reshape(p[LAYOUT.size :], N_LINKS, self.num_intervals + 1)
-
-
-@dataclass(frozen=True)
-class ConstraintViews:
-    """Where each constraint lives in g (and its multipliers in lam_g): node-major rows c_0 .. c_N, each
-    [DEL (6); floor (4)], then the seat penetration of every node."""
-
-    num_intervals: int
-
-    @property
-    def num_node_rows(self) -> int:
-        return ROWS_PER_NODE * (self.num_intervals + 1)
-
-    @property
-    def size(self) -> int:
-        return self.num_node_rows + self.num_intervals + 1
-
-    def split(self, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(node rows (N+1, 10), penetration (N+1,)) of a numeric g or lam_g."""
-        g = np.asarray(g, dtype=float).ravel()
-        return g[: self.num_node_rows].reshape(self.num_intervals + 1, ROWS_PER_NODE), g[self.num_node_rows :]
-
-    def join(self, rows: np.ndarray, pen: np.ndarray) -> np.ndarray:
-        return np.concatenate([np.asarray(rows, dtype=float).ravel(), np.asarray(pen, dtype=float).ravel()])
-
-    def bounds(self, balanced: bool) -> tuple[np.ndarray, np.ndarray]:
-        """The DEL rows are equalities; the floor rows hold (>= 0) at the inner nodes when `balanced`, and are
-        free at the two ends (static poses, where one interval's share is no condition) and in the paper
-        variant; penetration / MAX_PENETRATION <= 1."""
-        n = self.num_intervals
-        lo = np.zeros((n + 1, ROWS_PER_NODE))
-        hi = np.zeros((n + 1, ROWS_PER_NODE))
-        lo[:, N_LINKS:] = -np.inf
-        hi[:, N_LINKS:] = np.inf
-        if balanced:
-            lo[1:n, N_LINKS:] = 0.0
-        return self.join(lo, np.full(n + 1, -np.inf)), self.join(hi, np.ones(n + 1))
-
-
-@dataclass
-class BuiltProblem:
-    num_intervals: int
-    nlp: dict[str, ca.MX]
-    views: VariableViews
-
-    @property
-    def params(self) -> ParameterViews:
-        return ParameterViews(self.num_intervals)
-
-    @property
-    def constraints(self) -> ConstraintViews:
-        return ConstraintViews(self.num_intervals)
-
-    @property
-    def num_constraints(self) -> int:
-        return self.constraints.size
-
-    def constraint_bounds(self, balanced: bool) -> tuple[np.ndarray, np.ndarray]:
-        return self.constraints.bounds(balanced)
-
-
-def build_problem(num_intervals: int) -> BuiltProblem:
-    """Variables, objective and the forced DEL with its boundary Legendre conditions, as an MX NLP."""
-    n = num_intervals
-    views = VariableViews(n)
-    # --- variables
-    w = ca.MX.sym("w", views.size)
-    p = ca.MX.sym("p", ParameterViews(n).size)
-    par, device = ParameterViews(n).symbolic(p)
-    grid = ca.reshape(w, N_VARS_PER_NODE, n + 1)
-    r = grid[:N_LINKS, :]
-    q = ca.mtimes(ca.DM(ANAT_TO_ABS), r)
-    u = grid[N_LINKS:, :] * U_SCALE_NM
-    # --- dynamics and objective: one interval's equations, mapped over the horizon
-    interval = interval_function().map(n, "serial")
-    a, b, cost, fa, fb, _ = interval(
-        q[:, :n], q[:, 1:], u[:, :n], u[:, 1:], device[:, :n], device[:, 1:], ca.repmat(par, 1, n)
-    )
-    h = par[LAYOUT.slices["h"]]
-    residual_scale = 1.0 / (h * U_SCALE_NM)
-    # --- node rows: p_0 = -a_0 = 0, inner DEL b_(k-1) + a_k = 0, p_N = b_(N-1) = 0; the floor's likewise
-    a_rows = ca.vertcat(a * residual_scale, fa)
-    b_rows = ca.vertcat(b * residual_scale, fb)
-    g = ca.horzcat(a_rows[:, 0], b_rows[:, : n - 1] + a_rows[:, 1:], b_rows[:, n - 1])
-    # --- path constraint: seat penetration / MAX_PENETRATION <= 1 at every node
-    length = par[LAYOUT.slices["length"]]
-    hip_y = length[0] * ca.cos(q[0, :]) + length[1] * ca.cos(q[1, :])
-    pen = (par[LAYOUT.slices["y_seat"]] - hip_y) / MAX_PENETRATION_M
-    nlp = {"x": w, "p": p, "f": ca.sum2(cost), "g": ca.vertcat(ca.vec(g), ca.vec(pen))}
-    return BuiltProblem(n, nlp, views)

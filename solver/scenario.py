@@ -6,13 +6,16 @@ Importing this module must stay cheap (no CasADi): the web process imports it to
 | field                | unit             | default          | allowed       |
 |----------------------|------------------|------------------|---------------|
 | duration_s           | s                | 1.8              | 0.8 to 4.0    |
-| seat_height_pct      | % of knee height | 100              | 65 to 140     |
+| seat_height_pct      | % of knee height | 100              | 40 to 140     |
 | knee_effort_weight   | 1                | 1                | 1 to 100      |
-| knee_strength_pct    | %                | 100              | 20 to 100     |
+| knee_strength_pct    | % of the norm    | 100              | 20 to 100     |
+| strength_pct         | % of the norm    | 100              | 20 to 100     |
+| sex                  | name             | "male"           | male, female  |
+| age_group            | name             | "young"          | young, middle, older |
 | trunk_flexion_deg    | deg              | 0                | 0 to 60       |
 | body_mass_kg         | kg               | null (paper body)| 30 to 200     |
 | body_height_m        | m                | null (paper body)| 1.2 to 2.2    |
-| num_nodes            | 1                | 100              | 20 to 400     |
+| num_nodes            | 1                | 100              | 20 to 400, and duration_s / num_nodes <= 0.12 s |
 | shank_angle_deg      | deg              | null (variant's) | -10 to 30     |
 | model_variant        | name             | "physical"       | see below     |
 | assist_knee_pct      | %                | 0                | 0 to 80       |
@@ -57,6 +60,7 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_valida
 
 from solver.settings import SETTINGS
 from solver.strength import STRENGTH_FIELDS, STRENGTH_RANGES
+from solver.strength_norm import AGE_GROUPS, AGE_RANGES, SEXES
 from solver.version import MODEL_VERSION, SOLVER_SETTINGS
 
 # The paper's subject (Table 1 sums to 67.08 kg; the FE model it was taken from is 1.75 m tall).
@@ -66,9 +70,10 @@ PAPER_SUBJECT_HEIGHT_M = 1.75
 # field name -> (low, high, unit, default); the single place the ranges live.
 RANGES: dict[str, tuple[float, float, str, float | int | None]] = {
     "duration_s": (0.8, 4.0, "s", 1.8),
-    "seat_height_pct": (65.0, 140.0, "% of knee height", 100.0),
+    "seat_height_pct": (40.0, 140.0, "% of knee height", 100.0),
     "knee_effort_weight": (1.0, 100.0, "", 1.0),
     "knee_strength_pct": (20.0, 100.0, "%", 100.0),
+    "strength_pct": (20.0, 100.0, "%", 100.0),
     "trunk_flexion_deg": (0.0, 60.0, "deg", 0.0),
     "body_mass_kg": (30.0, 200.0, "kg", None),
     "body_height_m": (1.2, 2.2, "m", None),
@@ -197,6 +202,19 @@ def _label(v: Any) -> Any:
     if problem is not None:
         raise ValueError(problem)
     return v
+
+
+def _choice(name: str, allowed: tuple[str, ...]):
+    """A before-validator: one of `allowed` (text)."""
+
+    def check(v: Any) -> Any:
+        if not isinstance(v, str) or v not in allowed:
+            raise ValueError(
+                f"{name} = {_shown(v)} is not allowed; allowed: " + ", ".join(f'"{a}"' for a in allowed)
+            )
+        return v
+
+    return BeforeValidator(check)
 
 
 def _model_variant(v: Any) -> Any:
@@ -418,7 +436,37 @@ class Scenario(BaseModel):
     knee_strength_pct: Annotated[
         float,
         _number("knee_strength_pct"),
-        Field(100.0, description="Knee torque bound as % of a healthy adult's."),
+        Field(
+            100.0,
+            description="The knee extensors' and flexors' strength as % of the strength norm's (sex, age_group), "
+            "on top of strength_pct.",
+        ),
+    ]
+    strength_pct: Annotated[
+        float,
+        _number("strength_pct"),
+        Field(
+            100.0,
+            description="Every joint's strength as % of the strength norm's (sex, age_group): a frailty share.",
+        ),
+    ]
+    sex: Annotated[
+        str,
+        _choice("sex", SEXES),
+        Field(
+            "male", description="The strength norm's sex (Anderson et al. 2007): " + ", ".join(SEXES) + "."
+        ),
+    ]
+    age_group: Annotated[
+        str,
+        _choice("age_group", AGE_GROUPS),
+        Field(
+            "young",
+            description="The strength norm's age group (Anderson et al. 2007): "
+            + ", ".join(f"{g} ({AGE_RANGES[g]} years)" for g in AGE_GROUPS)
+            + ".",
+            json_schema_extra={"enum": list(AGE_GROUPS)},
+        ),
     ]
     trunk_flexion_deg: Annotated[
         float,
@@ -449,8 +497,10 @@ class Scenario(BaseModel):
         _number("num_nodes", integer=True),
         Field(
             100,
-            description="Time steps of the discretization, N: the movement is cut into N intervals of duration_s / N, "
-            "so the result has N + 1 time points (nodes 0 to N). The service spec names the field num_nodes.",
+            description="Time steps of the discretization, N: the movement is cut into N intervals (the seated and the "
+            "standing-up phase each on its own step, seat-off between them), so the result has N + 1 time points "
+            f"(nodes 0 to N); duration_s / N may be at most {_fmt(SETTINGS.max_step_s)} s. The service spec names "
+            "the field num_nodes.",
         ),
     ]
     shank_angle_deg: Annotated[
@@ -618,6 +668,7 @@ class Scenario(BaseModel):
             self.shank_angle
         )  # null and the variant's own are one scenario
         out["model_variant"] = self.model_variant
+        out["sex"], out["age_group"] = self.sex, self.age_group
         if self.assist_profile is not None:
             out["assist_profile"] = self.assist_profile.canonical()
         # like assist_profile, only when measured: every scenario without a measurement keeps its id

@@ -28,7 +28,7 @@ from solver.phased import PhasedProblem, PhasedViews, seated_intervals
 from solver.problem import MAX_PENETRATION_M, VariableViews
 from solver.result import Stage
 from solver.run import RawSolution, StartRun
-from solver.scenario import Scenario
+from solver.scenario import Scenario, fewest_nodes
 from solver.settings import SETTINGS
 from solver.time_limit import DEFAULT_TIME_LIMIT_S
 
@@ -288,7 +288,8 @@ def solve_raw(
     if starts is not None:
         holds = tuple(int(name.removeprefix("hold")) / 100 for name in starts)
     holds = holds or SETTINGS.hold_shares
-    levels = [n] if n <= SETTINGS.coarse_nodes or direct else [SETTINGS.coarse_nodes, n]
+    coarse = max(SETTINGS.coarse_nodes, fewest_nodes(scenario.duration_s))  # the grid rule holds there too
+    levels = [n] if n <= coarse or direct else [coarse, n]
     state = _Solve(progress, t0 + time_limit_s, t0, len(levels))
     first = prepare_grid(levels[0], progress)
     cond = shared_conditions(scenario.with_changes(num_nodes=levels[0]), SETTINGS.contact_width_m)

@@ -267,13 +267,13 @@ def smooth_positive(x: Any, width: float = SMOOTHING, xp: Any = np) -> Any:
     return 0.5 * (x + xp.sqrt(x * x + width * width))
 
 
-def angle_factor(c: TorqueCoefficients, angle_rad: Any, xp: Any = np) -> Any:
+def angle_factor(c: Any, angle_rad: Any, xp: Any = np) -> Any:
     """cos(C2 (theta - C3)): 1 at the best angle. Over the model's angle bounds |C2 (theta - C3)| < pi for every
     norm (tested), so the cosine never wraps round to a second maximum."""
     return xp.cos(c.c2 * (angle_rad - c.c3))
 
 
-def velocity_factor(c: TorqueCoefficients, shortening_rad_s: Any, xp: Any = np) -> Any:
+def velocity_factor(c: Any, shortening_rad_s: Any, xp: Any = np) -> Any:
     """f(w), w the muscles' shortening velocity (positive concentric): Anderson's concentric branch for w >= 0, the
     C1-continuous eccentric branch for w < 0. Each branch sees only its own half of w, so neither meets its pole."""
     w_con = xp.fmax(shortening_rad_s, 0.0)
@@ -285,9 +285,10 @@ def velocity_factor(c: TorqueCoefficients, shortening_rad_s: Any, xp: Any = np) 
     return concentric * eccentric  # one of the two is exactly 1
 
 
-def available_share(c: TorqueCoefficients, angle_rad: Any, shortening_rad_s: Any, xp: Any = np) -> Any:
+def available_share(c: Any, angle_rad: Any, shortening_rad_s: Any, xp: Any = np) -> Any:
     """The available torque as a share of the isometric peak: the two factors, each kept positive, never below
-    FLOOR_SHARE (smoothly)."""
+    FLOOR_SHARE (smoothly). `c` is a TorqueCoefficients or anything with its attributes (c2..c5,
+    eccentric_plateau, eccentric_scale_rad_s), such as the NLP's symbolic parameters (solver/dynamics.py)."""
     af = smooth_positive(angle_factor(c, angle_rad, xp), xp=xp)
     vf = smooth_positive(velocity_factor(c, shortening_rad_s, xp), xp=xp)
     return FLOOR_SHARE + smooth_positive(af * vf - FLOOR_SHARE, xp=xp)

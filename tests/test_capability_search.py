@@ -9,6 +9,7 @@ import pytest
 
 from solver import capability
 from solver.capability import Outcome
+from solver.limits import person_torque_limits
 from solver.scenario import Scenario
 
 
@@ -90,11 +91,11 @@ def test_cannot_rise_from_any_seat_is_an_answer_not_an_error():
 
 
 def test_a_probe_not_found_in_budget_is_told_apart_and_makes_the_answer_uncertain():
-    ev = fake(80.0, "seat_height_pct", budget_fails={102.0})
+    ev = fake(80.0, "seat_height_pct", budget_fails={90.0})
     out = capability.lowest_seat(Scenario(num_nodes=30), evaluate=ev, with_evidence=False)
     kinds = {p["verdict"] for p in out["probes"]}
     assert {"not_found_in_budget", "proved_infeasible", "can_rise"} <= kinds
-    # 102 was not found: the bisection treated it as "cannot" and went up, so the answer is above the truth but is a
+    # 90 was not found: the bisection treated it as "cannot" and went up, so the answer is above the truth but is a
     # seat from which a rise was found, and says it is uncertain
     assert out["lowest_seat_height_pct"] >= 80
     assert out["probes"][[p["value"] for p in out["probes"]].index(out["lowest_seat_height_pct"])][
@@ -185,13 +186,10 @@ def test_evidence_reports_the_blocking_bound_and_by_how_much():
     out = capability.evidence(weak, ev)
     assert out["relaxed_verdict"] == "can_rise"
     block = out["blocking"][0]
-    assert (block["joint"], block["sense"], block["needed_Nm"], block["limit_Nm"]) == (
-        "knee",
-        "extensor",
-        150,
-        100,
-    )
-    assert block["exceeds_pct"] == pytest.approx(50.0)
+    limit = person_torque_limits(weak)["knee"]["max_Nm"]  # a quarter of the norm's knee extensors
+    assert (block["joint"], block["sense"], block["needed_Nm"]) == ("knee", "extensor", 150)
+    assert block["limit_Nm"] == pytest.approx(limit, abs=0.1)
+    assert block["exceeds_pct"] == pytest.approx(100 * (150 / limit - 1), abs=0.2)
     assert "knee extensor bound blocks" in out["text"]
 
 

@@ -9,43 +9,36 @@ import sys
 import pytest
 from pydantic import ValidationError
 
-from solver.conditions import HIP, KNEE, TORQUE_LOWER_NM, TORQUE_UPPER_NM, torque_bounds
 from solver.limits import person_torque_limits
+from solver.person import isometric_peaks_Nm
 from solver.scenario import Scenario
-from solver.strength import STRENGTH_RANGES, angle_factor, peak_extensor_Nm
+from solver.strength import STRENGTH_RANGES
+from solver.strength_norm import angle_factor, coefficients
 
 
-def test_the_torque_angle_relationship():
-    assert angle_factor("knee", 60) == pytest.approx(1.0)
-    assert angle_factor("knee", 0) == pytest.approx(0.5)
-    assert angle_factor("knee", 120) == pytest.approx(0.5)
-    assert angle_factor("hip", 70) == pytest.approx(1.0)
-    assert angle_factor("hip", 0) == pytest.approx(math.cos(0.7 * math.radians(70)))
-    # a reading away from the optimum means a stronger peak; both legs summed
-    assert peak_extensor_Nm("knee", 50, 60) == pytest.approx(100)
-    assert peak_extensor_Nm("knee", 50, 0) == pytest.approx(200)
-
-
-def test_measured_torques_set_the_bounds_and_the_flexion_keeps_its_ratio():
+def test_measured_torques_set_the_norm_peaks_and_the_flexion_keeps_its_ratio():
+    """A reading at one angle is the norm's torque-angle relationship there (solver/person.py)."""
     s = Scenario(
         knee_extensor_torque_Nm=50,
         knee_measured_angle_deg=0,
         hip_extensor_torque_Nm=60,
         hip_measured_angle_deg=70,
     )
-    lower, upper = torque_bounds(s)
-    assert upper[KNEE] == pytest.approx(200.0)  # knee extension is +u
-    assert lower[KNEE] == pytest.approx(TORQUE_LOWER_NM[KNEE] * 200 / TORQUE_UPPER_NM[KNEE])
-    assert lower[HIP] == pytest.approx(-120.0)  # hip extension is -u
-    assert upper[HIP] == pytest.approx(TORQUE_UPPER_NM[HIP] * 120 / -TORQUE_LOWER_NM[HIP])
+    plain = isometric_peaks_Nm(Scenario())
+    peaks = isometric_peaks_Nm(s)
+    for joint, torque, angle in (("knee", 50, 0), ("hip", 60, 70)):
+        c = coefficients(joint, "extensor")
+        assert peaks[(joint, "extensor")] == pytest.approx(2 * torque / angle_factor(c, math.radians(angle)))
+        ratio = peaks[(joint, "extensor")] / plain[(joint, "extensor")]
+        assert peaks[(joint, "flexor")] == pytest.approx(plain[(joint, "flexor")] * ratio)
     limits = person_torque_limits(s)
-    assert limits["knee"]["max_Nm"] == pytest.approx(200.0) and limits["hip"]["max_Nm"] == pytest.approx(
-        120.0
-    )
-    # the other joints keep a healthy adult's
-    plain_lower, plain_upper = torque_bounds(Scenario())
-    for i in (0, 3, 4, 5):
-        assert (lower[i], upper[i]) == (plain_lower[i], plain_upper[i])
+    assert limits["knee"]["max_Nm"] == pytest.approx(peaks[("knee", "extensor")])
+    assert limits["hip"]["max_Nm"] == pytest.approx(peaks[("hip", "extensor")])
+    # the other joints keep the norm's
+    for joint in ("ankle", "lumbar", "thoracic", "neck"):
+        assert peaks[(joint, "extensor")] == plain[(joint, "extensor")]
+    # and the reading is not taken at face value: far from the best angle it means a stronger peak
+    assert peaks[("knee", "extensor")] > 2 * 50
 
 
 def test_unmeasured_scenarios_keep_their_ids():

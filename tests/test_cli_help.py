@@ -39,7 +39,7 @@ def test_help_runs_and_lists_every_flag(command: list[str]) -> None:
         for name in RANGES:
             assert "--" + name.replace("_", "-") in run.stdout
         # the unit with its percent sign is printed as written, once per percent field
-        assert "65 to 140 % of knee height" in " ".join(run.stdout.split())
+        assert "40 to 140 % of knee height" in " ".join(run.stdout.split())
 
 
 def test_the_summary_counts_each_coarse_run_once_and_says_start_or_starts():

@@ -77,4 +77,5 @@ def test_the_steps_rows_hold_the_duration(built):
                 x, cond.nlp_params(0.0005)
             )
         ).ravel()
-        assert np.abs(g[-problem.rows.num_step_rows :]).max() < 1e-12
+        steps = slice(problem.rows.first_strength_row - problem.rows.num_step_rows, problem.rows.first_strength_row)
+        assert np.abs(g[steps]).max() < 1e-12

@@ -15,6 +15,7 @@ from solver.dynamics import (
     discrete_lagrangian,
 )
 from solver.inverse_dynamics import joint_torques
+from solver.person import strength_params
 from solver.scenario import Scenario
 
 F = continuous_functions()
@@ -37,6 +38,8 @@ def _params(body, gravity=9.81, seat_on=0.0, damping=None):
         cost_scale=1.0,
         seat_alpha=SEAT_ALPHA_PER_M,
         seat_beta=SEAT_BETA_NS_M,
+        strength=strength_params(Scenario()),
+        person_share=np.ones(6),
         **variant_params(Scenario(), body, foot_for_height(1.75)),
     )
 

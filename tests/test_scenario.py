@@ -63,7 +63,7 @@ def test_model_version_enters_the_id(monkeypatch):
 # The default scenario's id at MODEL_VERSION 3.0.0 with solver/settings.py's SETTINGS (model_variant and
 # shank_angle_deg in the canonical form): an optional field such as assist_profile must not move any existing
 # scenario's cache key.
-DEFAULT_ID = "2dbb69cdc89a66c14e47ed9d21ae5ec447e8cba4e80095a6bb2e4b46ba2bfce4"
+DEFAULT_ID = "376908d76386a6705f7b29fd07e7bf930df82612b8fb0fdd7914ccca7c56c6d0"
 KNEE_PROFILE = {"knee": {"points": [[0, 0], [20, 40], [60, 40], [100, 0]], "limit_Nm": 30}}
 
 

@@ -7,11 +7,12 @@ pytestmark = pytest.mark.slow
 
 
 def test_the_two_methods_agree_within_five_percent(solved):
-    """On the paper variant, where no inequality is active along the rise (on the physical one the floor's active
-    constraints make some outputs one-sided in the parameters: the methods then differ by design)."""
+    """On the paper variant from a high seat, where no inequality that the outputs depend on is active (on the
+    physical one the floor's active constraints, and from lower seats the person's strength, make some outputs
+    one-sided in the parameters: the methods then differ by design)."""
     from solver.sensitivity import disagreement, sensitivities
 
-    sol = solved(num_nodes=50, model_variant="paper")
+    sol = solved(num_nodes=30, duration_s=1.5, model_variant="paper", seat_height_pct=120)
     res = sensitivities(sol)
     assert res["max_relative_disagreement"] < 0.05
     assert disagreement(res["differences"], res["nlp"]) == res["max_relative_disagreement"]

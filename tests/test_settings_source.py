@@ -32,8 +32,6 @@ MODEL = {
         "SEAT_FRICTION",
     },
     "conditions.py": {
-        "TORQUE_LOWER_NM",
-        "TORQUE_UPPER_NM",
         "EXTENSOR_SIGN",
         "ANGLE_LOWER_DEG",
         "ANGLE_UPPER_DEG",
@@ -49,10 +47,10 @@ MODEL = {
         "SEAT_X_PAPER_SATURATION_M",
         "SEAT_FAR_M",
         "SEAT_FORCE_SMOOTH_N",
+        "STRENGTH_ROW_SCALE_NM",
     },
     "problem.py": {"U_SCALE_NM", "MAX_PENETRATION_M"},
     "scenario.py": {"PAPER_SUBJECT_MASS_KG", "PAPER_SUBJECT_HEIGHT_M"},
-    "strength.py": {"LEGS"},
     "strength_norm.py": {
         "U_EXTENSOR_SIGN",
         "GRAVITY_M_S2",

@@ -127,12 +127,12 @@ def test_a_bad_value_shows_the_api_message(page, app_server):
     # the server's 422 is shown at its field too (the request altered on its way, past the client's check)
     page.fill("#f-label", "")
     page.fill("#f-duration_s", "1.8")
-    page.route("**/api/v1/solves", lambda r: r.continue_(post_data=json.dumps({"seat_height_pct": 64})))
+    page.route("**/api/v1/solves", lambda r: r.continue_(post_data=json.dumps({"seat_height_pct": 39})))
     page.click("#submit")
     page.wait_for_selector("#f-seat_height_pct[aria-invalid='true']")
     assert (
         page.inner_text("#f-seat_height_pct-error")
-        == "seat_height_pct = 64 is outside the allowed range 65 to 140 % of knee height"
+        == "seat_height_pct = 39 is outside the allowed range 40 to 140 % of knee height"
     )
     assert "refused" in page.inner_text("#form-errors")
     assert not _real_errors(page), page.errors

@@ -45,7 +45,7 @@ def test_a_bad_range_shows_the_api_message(page, app_server):
     page.fill("#sweep-start", "50")
     page.click("#run")
     page.wait_for_selector("#errors .error")
-    assert "65 to 140" in page.inner_text("#errors")
+    assert "40 to 140" in page.inner_text("#errors")
 
 
 def test_the_base_scenario_takes_every_field_of_the_form(page, app_server, screenshots):

@@ -23,20 +23,23 @@ def test_lowest_seat_through_the_service(cclient: httpx.Client):
     done = seen[-1]
     assert done["status"] == "finished", done
     result = done["result"]
-    assert result["lowest_seat_height_pct"] == 65.0
+    lowest = result["lowest_seat_height_pct"]
+    # the person's strength runs out: not from the range's lowest seat (40 %), yet from below knee height
+    assert 40.0 < lowest < 100.0, result
     assert done["answer_key"] == "lowest_seat_height_pct"
-    assert result["probes"][0]["verdict"] == "can_rise"
+    verdicts = {p["value"]: p["verdict"] for p in result["probes"]}
+    assert verdicts[40.0] == "proved_infeasible" and verdicts[lowest] == "can_rise"
     assert done["progress"]["probes_done"] == len(result["probes"]) == result["solves"]
     # the probe is an ordinary cached solve: /solves serves it, and posting its scenario is a cache hit
-    probe = result["probes"][0]
+    probe = next(p for p in result["probes"] if p["value"] == lowest)
     solve = cclient.get(f"/api/v1/solves/{probe['scenario_id']}")
     assert solve.status_code == 200 and solve.json()["status"] == "finished"
-    again = cclient.post("/api/v1/solves", json={**body["base"], "seat_height_pct": 65})
+    again = cclient.post("/api/v1/solves", json={**body["base"], "seat_height_pct": lowest})
     assert again.status_code == 200 and again.json()["id"] == probe["scenario_id"]
     # the same question: the same id, answered at once
     repeat = cclient.post("/api/v1/capabilities", json=body)
     assert repeat.status_code == 200 and repeat.json()["id"] == cid
-    assert repeat.json()["result"]["lowest_seat_height_pct"] == 65.0
+    assert repeat.json()["result"]["lowest_seat_height_pct"] == lowest
 
 
 def test_least_assistance_through_the_service_reads_cached_probes(cclient: httpx.Client):
@@ -55,8 +58,8 @@ def test_least_assistance_through_the_service_reads_cached_probes(cclient: httpx
     [
         ({"question": "highest_seat"}, "question"),
         (
-            {"question": "lowest_seat", "base": {"seat_height_pct": 50}},
-            "seat_height_pct = 50 is outside the allowed range 65 to 140",
+            {"question": "lowest_seat", "base": {"seat_height_pct": 30}},
+            "seat_height_pct = 30 is outside the allowed range 40 to 140",
         ),
         (
             {

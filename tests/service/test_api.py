@@ -141,7 +141,7 @@ def test_twenty_concurrent_identical_submissions_make_one_job(api, rconn):
     ("content", "field", "needles"),
     [
         ({"duration_s": 5}, "duration_s", ["5", "0.8 to 4"]),
-        ({"seat_height_pct": 64.9}, "seat_height_pct", ["64.9", "65 to 140"]),
+        ({"seat_height_pct": 39.9}, "seat_height_pct", ["39.9", "40 to 140"]),
         ({"num_nodes": 10}, "num_nodes", ["10", "20 to 400"]),
         ({"num_nodes": 30.5}, "num_nodes", ["30.5", "whole number"]),
         ({"speed_m_s": 2}, "speed_m_s", ["not a scenario field"]),

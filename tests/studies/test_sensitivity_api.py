@@ -20,7 +20,7 @@ def test_sensitivity_is_computed_by_a_worker_and_ranked(sclient):
     # the paper variant: a smooth problem, where the two methods must agree (on the physical variant the floor's
     # active constraints make some outputs one-sided in the parameters; docs/decisions.md)
     sid = _finished(
-        sclient, {"num_nodes": 30, "duration_s": 1.5, "model_variant": "paper", "label": "<b>sens</b>"}
+        sclient, {"num_nodes": 30, "duration_s": 1.5, "model_variant": "paper", "seat_height_pct": 120, "label": "<b>sens</b>"}
     )
     assert sclient.get(f"/api/v1/solves/{sid}/sensitivity").status_code == 404  # not asked for yet
     r = sclient.post(f"/api/v1/solves/{sid}/sensitivity")

@@ -17,7 +17,8 @@ from tests.studies.conftest import STUDY_NODES
 from tests.studies.opensim_reader import read_storage
 from tests.support.polling import wait_finished, wait_study
 
-SEATS = [70, 85, 100, 115, 130]
+# from 85 % up: below it the default person's strength binds, and a strength-limited rise pushes less (bench/VALIDATION.md)
+SEATS = [85, 95, 105, 115, 130]
 PROBLEM = "application/problem+json"
 
 
@@ -89,7 +90,7 @@ def test_the_study_has_plotly_figures_with_escaped_labels(seat_study):
 def test_study_points_are_ordinary_cached_solves(seat_study, sclient: httpx.Client):
     point = seat_study["points"][2]  # the middle point anchors the warm starts: the full strategy, plain id
     assert point["seed_id"] is None
-    r = sclient.post("/api/v1/solves", json={"num_nodes": STUDY_NODES, "seat_height_pct": 100})
+    r = sclient.post("/api/v1/solves", json={"num_nodes": STUDY_NODES, "seat_height_pct": SEATS[2]})
     assert r.status_code == 200 and r.json()["id"] == point["solve_id"]  # a cache hit
 
 
@@ -195,7 +196,7 @@ def test_unknown_study_is_404_and_invalid_studies_are_422(sclient: httpx.Client)
     r = sclient.post("/api/v1/studies", json={"sweep": [{"field": "seat_height_pct", "values": [70, 150]}]})
     assert r.status_code == 422, r.text
     err = r.json()["errors"][0]
-    assert err["field"] == "sweep.0.values.1" and "150" in err["message"] and "65 to 140" in err["message"]
+    assert err["field"] == "sweep.0.values.1" and "150" in err["message"] and "40 to 140" in err["message"]
     r = sclient.post(
         "/api/v1/studies", json={"base": {"duration_s": 9}, "sweep": [{"field": "num_nodes", "values": [20]}]}
     )

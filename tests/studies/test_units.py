@@ -177,7 +177,7 @@ def test_the_study_id_is_canonical():
 @pytest.mark.parametrize(
     ("body", "field", "text"),
     [
-        ({"sweep": [{"field": "seat_height_pct", "values": [70, 150]}]}, "sweep.0.values.1", "65 to 140"),
+        ({"sweep": [{"field": "seat_height_pct", "values": [70, 150]}]}, "sweep.0.values.1", "40 to 140"),
         ({"sweep": [{"field": "duration_s", "start": 0.5, "stop": 2, "num": 3}]}, "sweep.0", "0.8 to 4 s"),
         ({"sweep": [{"field": "num_nodes", "values": [20.5]}]}, "sweep.0.values.0", "whole number"),
         ({"sweep": [{"field": "seat_height_pct", "values": [True]}]}, "sweep.0.values.0", "must be a number"),
