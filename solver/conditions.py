@@ -32,6 +32,12 @@ from solver.settings import SETTINGS
 
 DEG = np.pi / 180.0
 
+# The paper variant keeps the paper-era constant bounds (both legs summed, N m, lower = the negative sense of u):
+# orders of magnitude of published isometric maxima of young adults (Anderson et al. 2007; trunk: McGill 1997), our
+# reading of the paper's "bounds of a plausible adult". Its strength is these at any angle and speed (no strength
+# rows), so that it keeps reproducing the paper's trends; the physical variant's is the norm's (solver/person.py).
+PAPER_TORQUE_LOWER_NM = np.array([-300.0, -200.0, -400.0, -300.0, -300.0, -60.0])
+PAPER_TORQUE_UPPER_NM = np.array([100.0, 400.0, 200.0, 300.0, 300.0, 60.0])
 KNEE = JOINTS.index("knee")
 HIP = JOINTS.index("hip")
 # u -> extensor-positive torque, per joint (ankle: plantarflexion positive = -u1; knee extension = +u2; hip,
@@ -294,9 +300,21 @@ def torque_bounds(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
     """Bounds on the joint torque u (person plus device): the most the person's joints give at any angle and
     speed (solver/person.py; the NLP's strength rows hold the torque at each angle and speed) / (1 - the device's
     share)."""
-    lower, upper = person_bounds_Nm(scenario, extremes_Nm(scenario))
+    lower, upper = person_limits_Nm(scenario, extremes_Nm(scenario))
     person = 1.0 - assist_shares(scenario)
     return lower / person, upper / person
+
+
+def person_limits_Nm(
+    scenario: Scenario, by_direction: dict[tuple[str, str], float]
+) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) on the person's u: the physical variant's from per-direction magnitudes of its strength norm,
+    the paper variant's its constants (knee_strength_pct and strength_pct applied)."""
+    if scenario.balanced:
+        return person_bounds_Nm(scenario, by_direction)
+    share = np.full(N_LINKS, scenario.strength_pct / 100.0)
+    share[KNEE] *= scenario.knee_strength_pct / 100.0
+    return PAPER_TORQUE_LOWER_NM * share, PAPER_TORQUE_UPPER_NM * share
 
 
 def person_bounds_Nm(

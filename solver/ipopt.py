@@ -132,7 +132,8 @@ def library_path(prob: PhasedProblem) -> Path:
         h.update(Path(module.__file__ or "").read_bytes())
     h.update(ca.CasadiMeta.version().encode())
     h.update(" ".join(codegen.COMPILER_FLAGS).encode())
-    h.update(f"{prob.num_intervals}/{prob.seated}".encode())
+    # the built problem's own shape too: a process holding older code in memory then writes under another name
+    h.update(f"{prob.num_intervals}/{prob.seated}/{prob.views.size}/{prob.nlp['g'].numel()}".encode())
     return codegen.cache_dir() / f"sts_phased_N{prob.num_intervals}_{h.hexdigest()[:16]}.so"
 
 

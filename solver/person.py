@@ -20,7 +20,15 @@ from solver.body import JOINTS, body_for, body_height_m
 from solver.dynamics import STRENGTH_FIELDS
 from solver.scenario import Scenario
 from solver.strength import STRENGTH_FIELDS as MEASURED_FIELDS
-from solver.strength_norm import DIRECTIONS, GRAVITY_M_S2, LEGS, angle_factor, coefficients
+from solver.strength_norm import (
+    DIRECTIONS,
+    GRAVITY_M_S2,
+    LEGS,
+    angle_factor,
+    available_share,
+    coefficients,
+    shortening_velocity,
+)
 
 DEG = np.pi / 180.0
 
@@ -83,3 +91,18 @@ def extremes_Nm(scenario: Scenario) -> dict[tuple[str, str], float]:
     """(joint, direction) -> P E: the most the joint gives at any angle and speed, N m (the box bounds on u)."""
     coeffs = norm_coefficients(scenario)
     return {key: peak * coeffs[key].eccentric_plateau for key, peak in isometric_peaks_Nm(scenario).items()}
+
+
+def available_Nm(
+    scenario: Scenario, angle_rad: np.ndarray, rate_rad_s: np.ndarray
+) -> dict[str, dict[str, np.ndarray]]:
+    """joint -> side -> the person's strength at these anatomical angles and rates (rows: time points), N m, >= 0:
+    what the NLP's strength rows hold the person's torque within (there at the intervals' midpoints)."""
+    peaks, coeffs = isometric_peaks_Nm(scenario), norm_coefficients(scenario)
+    out: dict[str, dict[str, np.ndarray]] = {}
+    for i, j in enumerate(JOINTS):
+        out[j] = {}
+        for d in DIRECTIONS:
+            shortening = shortening_velocity(d, rate_rad_s[:, i])
+            out[j][d] = peaks[(j, d)] * available_share(coeffs[(j, d)], angle_rad[:, i], shortening)
+    return out

@@ -358,6 +358,7 @@ class WarmStart(_Frozen):
 # absorbs the rounding of the exported series).
 AT_LIMIT_REL = 2e-3
 AT_LIMIT_ABS_NM = 0.1
+AT_LIMIT_REL_AVAILABLE = 0.03  # against the strength at a node's angle and speed (solver/person.py)
 # The anatomical names of a joint's (extensor, flexor) directions where they are not those words.
 DIRECTION_NAMES: dict[str, tuple[str, str]] = {"ankle": ("plantarflexor", "dorsiflexor")}
 
@@ -437,7 +438,14 @@ class Result(_Frozen):
     phases: Phases
     peaks: Peaks
     torque_limits_Nm: dict[str, TorqueLimit]
-    """the person's torque limits per joint"""
+    """the person's torque limits per joint: isometric, at the joint's best angle, both legs at the ankle, knee and
+    hip (extensor positive)"""
+    torque_available_Nm: dict[str, dict[str, list[float]]] | None = None
+    """the person's strength at each node's angle and speed, per joint and side ("extensor", "flexor"), N m, both
+    legs at the ankle, knee and hip, positive: what the model holds the person's torque within (null: the paper
+    variant, whose limits are torque_limits_Nm at any angle and speed)"""
+    strength_used_pct: dict[str, float] | None = None
+    """per joint, the largest share of the available strength (torque_available_Nm) the person's torque used, %"""
     solver: SolverFacts
     solve_id: str | None = None
     """the id it is stored under: the scenario id, or (a study point warm-started from a neighbour) a seeded solve id"""
@@ -464,15 +472,23 @@ class Result(_Frozen):
         step = (t[-1] - t[0]) / max(1, len(t) - 1)
         out = []
         for joint, lim in self.torque_limits_Nm.items():
-            for side, bound in (("extensor", lim.max_Nm), ("flexor", lim.min_Nm)):
-                tol = max(AT_LIMIT_ABS_NM, AT_LIMIT_REL * abs(bound))
-                at = [i for i, v in enumerate(person[joint]) if abs(v - bound) <= tol]
+            for side, constant in (("extensor", lim.max_Nm), ("flexor", lim.min_Nm)):
+                sign = 1.0 if side == "extensor" else -1.0
+                available = (self.torque_available_Nm or {}).get(joint, {}).get(side)
+                bounds = [sign * a for a in available] if available else [constant] * len(pct)
+                # the strength at a node's angle and speed is the NLP's at the intervals' midpoints: a wider band
+                rel = AT_LIMIT_REL if not available else AT_LIMIT_REL_AVAILABLE
+                at = [
+                    i
+                    for i, (v, b) in enumerate(zip(person[joint], bounds, strict=True))
+                    if sign * v >= sign * b - max(AT_LIMIT_ABS_NM, rel * abs(b))
+                ]
                 if at:
                     out.append(
                         TorqueAtLimit(
                             joint=joint,
                             side=side,
-                            limit_Nm=abs(bound),
+                            limit_Nm=min(abs(bounds[i]) for i in at),
                             share_pct=100.0 * len(at) / len(pct),
                             seconds=len(at) * step,
                             start_pct=pct[at[0]],

@@ -39,6 +39,7 @@ from solver.conditions import EXTENSOR_SIGN, absolute, assist_shares, point_func
 from solver.dynamics import LAYOUT
 from solver.ipopt import ipopt_settings, ipopt_version
 from solver.limits import person_torque_limits
+from solver.person import available_Nm
 from solver.result import (
     XY,
     Assistance,
@@ -414,6 +415,24 @@ class Solution:
             floor_friction_coefficient=FLOOR_FRICTION,
         )
 
+    def _strength_used(self) -> dict[str, Any]:
+        """torque_available_Nm and strength_used_pct (solver/result.py); none for the paper variant."""
+        if not self.scenario.balanced:
+            return {}
+        available = available_Nm(self.scenario, self.joint_angle_rad, self.joint_velocity_rad_s)
+        person = self.person_torque()
+        used = {}
+        for i, j in enumerate(JOINTS):
+            ext, flex = available[j]["extensor"], available[j]["flexor"]
+            share = np.where(person[:, i] >= 0, person[:, i] / ext, -person[:, i] / flex)
+            used[j] = float(100.0 * share.max())
+        return {
+            "torque_available_Nm": {
+                j: {side: v.tolist() for side, v in sides.items()} for j, sides in available.items()
+            },
+            "strength_used_pct": used,
+        }
+
     def trunk_flexion_deg(self) -> np.ndarray:
         """Absolute trunk flexion: the hip-to-neck line (P_3 to P_6) from the vertical, forward positive."""
         d = self.joints[:, :, POINTS.index("neck")] - self.joints[:, :, POINTS.index("hip")]
@@ -461,6 +480,7 @@ class Solution:
             torque_limits_Nm={
                 j: TorqueLimit(**lim) for j, lim in person_torque_limits(self.scenario).items()
             },
+            **self._strength_used(),
             solver=self.solver_facts(),
             label=self.scenario.label,
         )

@@ -69,6 +69,8 @@ def bounds(cond: Conditions, prob: PhasedProblem) -> tuple[np.ndarray, np.ndarra
     ubg[pen + 1 : pen + prob.seated] = np.minimum(ubg[pen + 1 : pen + prob.seated], deepest)
     # node 0 is the fixed seated start: its row would be active at a point with no free variable (degenerate)
     lbg[pen], ubg[pen] = -np.inf, np.inf
+    if not cond.scenario.balanced:  # the paper variant: its constant bounds alone (solver/conditions.py)
+        lbg[prob.rows.first_strength_row :] = -np.inf
     return lbx, ubx, lbg, ubg
 
 

@@ -92,7 +92,8 @@ def test_the_cli_states_the_balance_verdict(tmp_path, variant, words):
 
 
 def test_the_cli_names_the_torque_at_its_limit_as_the_written_result_has_it(tmp_path):
-    """`sts solve` with a knee at 35 % of a healthy adult's strength: its line agrees with the result it writes."""
+    """`sts solve` with a knee at 35 % of the norm's strength: its line agrees with the result it writes, and the
+    limit it names is the strength at that angle and speed, at most the isometric peak."""
     import subprocess
     import sys
     from pathlib import Path
@@ -105,11 +106,13 @@ def test_the_cli_names_the_torque_at_its_limit_as_the_written_result_has_it(tmp_
         cmd, capture_output=True, text=True, cwd=Path(__file__).resolve().parent.parent, timeout=300
     )
     assert run.returncode == 0, run.stderr
-    (hit,) = Result.from_json(out.read_text()).torque_at_limits()
-    assert (hit.joint, hit.side) == ("knee", "extensor")
-    assert hit.limit_Nm == pytest.approx(0.35 * 400.0)
+    result = Result.from_json(out.read_text())
+    hits = {(h.joint, h.side): h for h in result.torque_at_limits()}
+    knee = hits[("knee", "extensor")]
+    assert 0 < knee.limit_Nm <= result.torque_limits_Nm["knee"].max_Nm
+    assert result.strength_used_pct is not None and result.strength_used_pct["knee"] >= 97
     line = next(ln for ln in run.stdout.splitlines() if "at its limit" in ln)
-    assert line.startswith("at its limit: knee extensor 140 N m (both legs)"), line
+    assert line.startswith(f"at its limit: knee extensor {knee.limit_Nm:.0f} N m (both legs)"), line
     # the peaks are magnitudes: a joint that never turns flexor reports 0 (it printed -0.0 before)
     peaks = Result.from_json(out.read_text()).peaks.joints
     assert all(pk.max_flexor_torque_Nm >= 0 and pk.max_extensor_torque_Nm >= 0 for pk in peaks.values())

@@ -42,14 +42,15 @@ def evaluate(scenario: Scenario, seed: object, *, unassisted_fails: bool = False
     return _SOLVED[sid]
 
 
-def test_a_strong_person_rises_from_the_lowest_allowed_seat():
+def test_a_strong_persons_lowest_seat_is_below_knee_height_and_above_the_ranges_floor():
     out = capability.lowest_seat(Scenario(num_nodes=NODES, knee_strength_pct=100), evaluate=evaluate)
-    assert out["lowest_seat_height_pct"] == 65.0
-    assert out["bracket"] == [None, 65.0] and out["certain"] is True
-    assert [p["verdict"] for p in out["probes"]] == ["can_rise"]
-    # within the bounds: no joint beyond its limit (1 % for the solver's tolerance)
-    assert max(out["strength_used_pct"].values()) <= 101.0
-    assert out["strength_used_pct"]["knee"] < 100.0
+    lowest = out["lowest_seat_height_pct"]
+    assert 40.0 < lowest < 100.0, out["answer_text"]  # the person's strength runs out, not the range
+    assert out["certain"] is True and out["bracket"][1] == lowest
+    verdicts = {p["value"]: p["verdict"] for p in out["probes"]}
+    assert verdicts[40.0] == "proved_infeasible" and verdicts[lowest] == "can_rise"
+    # within the bounds: no joint beyond its limit (a few % for the strength at the nodes against the midpoints')
+    assert max(out["strength_used_pct"].values()) <= 105.0
 
 
 def test_proved_infeasible_and_not_found_in_budget_are_told_apart():
@@ -79,8 +80,8 @@ def test_weaker_knees_need_higher_seats_monotonically():
 
 
 def test_least_assistance_makes_it_feasible_and_five_points_less_does_not():
-    # a fifth of the knee's strength at the lowest allowed seat (a quarter cannot rise from it either: above)
-    base = Scenario(num_nodes=NODES, knee_strength_pct=20, seat_height_pct=65, **WEAK_HIP_HEAVY)
+    # a fifth of the knee's strength at a seat a little below knee height
+    base = Scenario(num_nodes=NODES, knee_strength_pct=20, seat_height_pct=90, **WEAK_HIP_HEAVY)
     out = capability.least_assistance(base, joints="knee", evaluate=evaluate, with_evidence=False, step=5)
     share = out["least_assist_pct"]
     assert share is not None and share >= 5, out["answer_text"]

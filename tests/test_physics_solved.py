@@ -134,8 +134,10 @@ def test_weaker_knee_lowers_knee_torque_raises_hip_torque_and_trunk_flexion(solv
 
 @VARIANTS
 def test_lower_seat_raises_peak_grf_and_range_of_motion(solved, variant):
+    # the physical variant from 90 %: below it the default person's strength binds and a strength-limited rise
+    # pushes less on the floor (bench/VALIDATION.md)
     low, high = (
-        solved(seat_height_pct=80, model_variant=variant),
+        solved(seat_height_pct=80 if variant == "paper" else 90, model_variant=variant),
         solved(seat_height_pct=120, model_variant=variant),
     )
     assert _grf(low) > _grf(high)

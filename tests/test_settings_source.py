@@ -32,6 +32,8 @@ MODEL = {
         "SEAT_FRICTION",
     },
     "conditions.py": {
+        "PAPER_TORQUE_LOWER_NM",
+        "PAPER_TORQUE_UPPER_NM",
         "EXTENSOR_SIGN",
         "ANGLE_LOWER_DEG",
         "ANGLE_UPPER_DEG",
@@ -64,7 +66,7 @@ MODEL = {
     },
     # how a result is read off the optimum (events, verdicts): part of the model's definitions (docs/model.md)
     "solution.py": {"SEAT_OFF_SHARE_OF_BW", "END_OF_EXTENSION_SHARE", "LOADED_FOOT_N", "COP_TOLERANCE_M"},
-    "result.py": {"AT_LIMIT_REL", "AT_LIMIT_ABS_NM"},
+    "result.py": {"AT_LIMIT_REL", "AT_LIMIT_ABS_NM", "AT_LIMIT_REL_AVAILABLE"},
 }
 # Not a result of a solve: limits on requests, time budgets, progress shares, caches, the sensitivity and
 # capability questions' own steps (they are answers of their own, reported with what they used).

@@ -217,7 +217,9 @@ def test_a_solved_results_summary_agrees_with_its_own_peaks_phases_and_limits(so
         s.startswith(f"The person leaves the seat at {res.phases.seat_off.pct:.0f} % of the movement")
         for s in text
     )
-    limit = res.torque_limits_Nm["knee"].max_Nm  # 20 % strength: the knee cannot give what rising needs
-    assert any(s.startswith(f"The knee torque sits at its extensor limit of {limit:.0f} N·m") for s in text)
-    assert "the knee at 20 % of a healthy adult's strength" in " ".join(text)
+    # 20 % strength: the knee cannot give what rising needs; its limit is the strength at that angle and speed
+    (knee,) = [h for h in res.torque_at_limits() if (h.joint, h.side) == ("knee", "extensor")]
+    assert knee.limit_Nm <= res.torque_limits_Nm["knee"].max_Nm
+    assert any(s.startswith(f"The knee torque sits at its extensor limit of {knee.limit_Nm:.0f} N·m") for s in text)
+    assert "the knee at 20 % of the norm's strength" in " ".join(text)
     assert all(_worded(s) for s in text), [s for s in text if not _worded(s)]
