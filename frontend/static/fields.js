@@ -12,15 +12,18 @@ export const GROUPS = [
   { id: "seat", title: "Seat", fields: ["seat_height_pct", "shank_angle_deg"],
     note: "Feet set back (a larger shank inclination) bring the body over the feet sooner." },
   { id: "knee", title: "Knee", fields: ["knee_effort_weight", "knee_strength_pct"],
-    note: "A weak knee: raise the effort weight (knee torque costs more) or lower the strength (a cap on it)." },
+    note: "A weak knee: raise the effort weight (knee torque costs more) or lower the strength (a share of the "
+      + "norm's, below)." },
   { id: "strength", title: "Measured strength", collapsed: true,
     fields: ["knee_extensor_torque_Nm", "knee_measured_angle_deg", "hip_extensor_torque_Nm", "hip_measured_angle_deg"],
     note: "A dynamometer's peak isometric extensor torque, per leg, with the joint's flexion when it was measured "
       + "(each torque needs its angle). It sets that joint's strength in the model, scaled to the joint's best angle "
-      + "by a cosine torque-angle relationship (after Anderson et al. 2007); a measured knee replaces Knee strength "
-      + "(leave that at 100 %). Empty: not measured, a healthy adult's strength." },
+      + "by the norm's torque-angle relationship (Anderson et al. 2007); a measured knee replaces Knee strength "
+      + "(leave that at 100 %). Empty: not measured, the norm's strength." },
   { id: "trunk", title: "Trunk", fields: ["trunk_flexion_deg"] },
-  { id: "patient", title: "Patient", fields: ["body_mass_kg", "body_height_m"] },
+  { id: "patient", title: "Patient", fields: ["body_mass_kg", "body_height_m", "sex", "age_group", "strength_pct"],
+    note: "Strength follows the norm of the sex and age group (Anderson et al. 2007), scaled to the body, at each "
+      + "joint's angle and speed; the whole-body strength is a share of it (frailty)." },
   { id: "assist", title: "Assistive device", fields: ["assist_knee_pct", "assist_hip_pct"], collapsed: true, profile: true,
     note: "A device at the knee and/or the hip, of either kind: a constant share of that joint's torque, or a torque "
       + "profile it plays over the movement (below). One kind per joint." },

@@ -33,6 +33,7 @@ from solver.scenario import (
     Scenario,
 )
 from solver.strength import STRENGTH_RANGES
+from solver.strength_norm import AGE_GROUPS, AGE_RANGES, SEXES
 
 router = APIRouter(include_in_schema=False)
 SWEEPABLE = set(SweepField.__args__)  # type: ignore[attr-defined]  # what a study may sweep (the study page offers these)
@@ -132,6 +133,22 @@ def field_table() -> dict[str, Any]:
             "description": variant.description,
         }
     )
+    norms = (
+        ("sex", {s: f"the norm of {'men' if s == 'male' else 'women'}" for s in SEXES}),
+        ("age_group", {g: f"{AGE_RANGES[g]} years" for g in AGE_GROUPS}),
+    )
+    for name, choices in norms:
+        info = Scenario.model_fields[name]
+        fields.append(
+            {
+                "name": name,
+                "type": "choice",
+                "choices": choices,
+                "default": info.default,
+                "nullable": False,
+                "description": info.description,
+            }
+        )
     label = Scenario.model_fields["label"]
     fields.append(
         {
