@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from solver.scenario import RANGES, Scenario
+from solver.settings import SETTINGS
 
 VERDICTS = {
     "can_rise": "can rise",
@@ -511,6 +512,8 @@ def best_duration(
     duration with the least person effort (golden section over the allowed durations, to DURATION_STEP_S)."""
     evaluate = evaluate or solve_in_process()
     lo, hi = (float(x) for x in RANGES["duration_s"][:2])
+    # the grid rule (solver.scenario.fewest_nodes): the base's node count resolves durations up to this
+    hi = min(hi, math.floor(base.num_nodes * SETTINGS.max_step_s / DURATION_STEP_S + 1e-9) * DURATION_STEP_S)
     search = Search("best_duration", base, evaluate, progress, max_probes)
 
     def make(v: float) -> Scenario:
