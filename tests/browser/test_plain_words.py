@@ -51,9 +51,12 @@ def test_the_form_says_what_the_result_means(page, app_server, screenshots):
     seat_off = res["phases"]["seat_off"]["pct"]
     assert f"leaves the seat at {seat_off:.0f} % of the movement" in text
     # the knee at 20 % strength cannot give what rising needs: its torque sits at the limit, and the page says so
-    limit = res["torque_limits_Nm"]["knee"]["max_Nm"]
-    assert max(res["torque_Nm"]["knee"]) >= limit - max(0.1, 2e-3 * limit)
-    assert f"The knee torque sits at its extensor limit of {limit:.0f} N·m" in text
+    # the limit is the knee's strength at its angle and speed where the torque reaches it (solver/result.py)
+    from solver.result import Result
+
+    (knee,) = [h for h in Result.model_validate(res).torque_at_limits() if (h.joint, h.side) == ("knee", "extensor")]
+    assert knee.limit_Nm <= res["torque_limits_Nm"]["knee"]["max_Nm"]
+    assert f"The knee torque sits at its extensor limit of {knee.limit_Nm:.0f} N·m" in text
     assert "Kotake 1993" in text
     peaks = page.inner_text("#result-peaks")
     assert f"{direction} (both legs)" in peaks and "N·m/kg per leg" in peaks

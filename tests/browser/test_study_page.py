@@ -42,7 +42,7 @@ def test_a_duration_study_from_the_page(page, app_server, screenshots):
 def test_a_bad_range_shows_the_api_message(page, app_server):
     page.goto("/study")
     page.wait_for_selector("body[data-form='ready']")
-    page.fill("#sweep-start", "50")
+    page.fill("#sweep-start", "30")
     page.click("#run")
     page.wait_for_selector("#errors .error")
     assert "40 to 140" in page.inner_text("#errors")
@@ -69,7 +69,7 @@ def test_the_base_scenario_takes_every_field_of_the_form(page, app_server, scree
     with page.expect_request(lambda r: r.url.endswith("/api/v1/studies") and r.method == "POST") as req:
         page.click("#run")
     sent = req.value.post_data_json
-    assert sent["base"] == {"duration_s": 1.3, "knee_effort_weight": 5, "knee_strength_pct": 100,
+    assert sent["base"] == {"duration_s": 1.3, "knee_effort_weight": 5, "knee_strength_pct": 100, "strength_pct": 100,
                             "trunk_flexion_deg": 0, "num_nodes": NODES, "assist_knee_pct": 0, "assist_hip_pct": 0}
     page.wait_for_selector("body[data-ready='study']", timeout=150_000)
     study = httpx.get(f"{app_server.base_url}/api/v1/studies/{page.url.split('id=')[1]}").json()
