@@ -52,7 +52,7 @@ def test_submissions_are_rate_limited_per_client_with_429_and_retry_after(procs:
     r = procs.redis()
     conn = r.client()
     base = procs.api(r.url, STS_RATE_LIMIT_PER_MIN="3", STS_API_KEYS="alice,bob")
-    cached = ScenarioCreate.model_validate({"num_nodes": 20, "duration_s": 3.0})
+    cached = ScenarioCreate.model_validate({"num_nodes": 20, "duration_s": 2.4})
     store.write_result(conn, cached.scenario_id(), store.dumps({"scenario_id": cached.scenario_id()}))
     alice, bob = {"X-API-Key": "alice"}, {"X-API-Key": "bob"}
     with httpx.Client(base_url=base, timeout=10) as client:
