@@ -481,7 +481,7 @@ class Result(_Frozen):
                 at = [
                     i
                     for i, (v, b) in enumerate(zip(person[joint], bounds, strict=True))
-                    if sign * v >= sign * b - max(AT_LIMIT_ABS_NM, rel * abs(b))
+                    if abs(v - b) <= max(AT_LIMIT_ABS_NM, rel * abs(b))
                 ]
                 if at:
                     out.append(
