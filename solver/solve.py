@@ -269,8 +269,9 @@ class _Solve:
 def _failed(runs: list[StartRun], where: str) -> SolveFailed:
     statuses = [run.stages[-1].status for run in runs]
     kind = "infeasible" if statuses and all("Infeasible" in st for st in statuses) else "did_not_converge"
-    what = "the problem is locally infeasible" if kind == "infeasible" else "no start converged"
-    return SolveFailed(kind, f"{what} on {where} ({', '.join(statuses)})", statuses[-1] if statuses else None)
+    why = ": IPOPT found the problem locally infeasible" if kind == "infeasible" else ""
+    message = f"no start converged on {where}{why} ({', '.join(statuses)})"
+    return SolveFailed(kind, message, statuses[-1] if statuses else None)
 
 
 def solve_raw(
