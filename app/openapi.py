@@ -22,6 +22,7 @@ from solver.scenario import (
     RANGES,
 )
 from solver.strength import STRENGTH_RANGES
+from solver.strength_norm import AGE_GROUPS, SEXES
 
 # The handlers are named <verb>_<resource> (create_, read_; head_ for a HEAD): the operationIds published before
 # they were (issue 14) are kept, so that generated clients keep their method names. A new route gets FastAPI's
@@ -78,6 +79,8 @@ def _scenario_extras(schemas: dict[str, Any]) -> None:
     for name, (lo, hi, unit) in STRENGTH_RANGES.items():
         props[name].update({"minimum": float(lo), "maximum": float(hi), "x-unit": unit})
     props["model_variant"].update({"enum": list(MODEL_VARIANTS), "examples": [DEFAULT_MODEL_VARIANT]})
+    props["sex"].update({"enum": list(SEXES), "examples": [SEXES[0]]})
+    props["age_group"].update({"enum": list(AGE_GROUPS), "examples": [AGE_GROUPS[0]]})
     props["label"].update({"maxLength": LABEL_MAX_CHARS, "pattern": LABEL_PATTERN})
     props["assist_profile"]["examples"] = [PROFILE_EXAMPLE]
     joint = schemas["JointProfile"]["properties"]
