@@ -8,6 +8,7 @@ from pydantic import BaseModel, ConfigDict, Field, JsonValue, model_validator
 
 from solver.result import Result
 from solver.scenario import Scenario
+from solver.settings import SETTINGS
 
 SolveStatus = Literal["queued", "started", "finished", "failed"]
 
@@ -56,6 +57,8 @@ SCENARIO_RULES = [
     "a measured strength is a torque with its angle: knee_extensor_torque_Nm and knee_measured_angle_deg are given "
     "together or not at all, and so are hip_extensor_torque_Nm and hip_measured_angle_deg",
     "knee_extensor_torque_Nm replaces knee_strength_pct: with a measured knee torque, knee_strength_pct stays 100",
+    f"the grid resolves the body: duration_s / num_nodes is at most {SETTINGS.max_step_s:g} s (num_nodes defaults "
+    "to 100)",
     "object keys are field names: a key holding a lone surrogate (\\ud800) is refused",
 ]
 

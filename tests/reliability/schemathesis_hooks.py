@@ -14,7 +14,7 @@ from typing import Any
 import schemathesis
 
 from app.study_schemas import STUDY_MAX_POINTS
-from solver.scenario import RANGES
+from solver.scenario import RANGES, fewest_nodes
 
 SOLVES = "POST /api/v1/solves"
 CAPABILITIES = "POST /api/v1/capabilities"
@@ -74,6 +74,14 @@ def _capability_case(case: Any) -> Any:
     return case
 
 
+def _grid_rule(body: dict[str, Any]) -> None:
+    """duration_s / num_nodes within the grid rule (solver.scenario.fewest_nodes): the node count raised to it."""
+    duration, nodes = body.get("duration_s", 1.8), body.get("num_nodes", 100)
+    numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in (duration, nodes))
+    if numbers and 0.8 <= duration <= 4.0 and isinstance(nodes, int) and 20 <= nodes <= 400:
+        body["num_nodes"] = max(nodes, fewest_nodes(float(duration)))
+
+
 def _scenario_rules(body: dict[str, Any]) -> None:
     """Rising pct in each profile, a share or a profile per joint, not both, and a measured strength's torque
     with its angle (in place)."""
@@ -82,6 +90,7 @@ def _scenario_rules(body: dict[str, Any]) -> None:
             body[torque] = body[angle] = None
     if body.get("knee_extensor_torque_Nm") is not None:
         body["knee_strength_pct"] = 100.0
+    _grid_rule(body)
     profile = body.get("assist_profile")
     if not isinstance(profile, dict):
         return
