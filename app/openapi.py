@@ -14,15 +14,16 @@ from app.config import get_settings
 from app.schemas import FieldErrorPublic, ProblemPublic, ValidationProblemPublic
 from app.security import SECURITY_SCHEME
 from solver.scenario import (
+    AGE_GROUPS,
     DEFAULT_MODEL_VARIANT,
     DEFAULT_SHANK_ANGLE_DEG,
     LABEL_MAX_CHARS,
     LABEL_PATTERN,
     MODEL_VARIANTS,
     RANGES,
+    SEXES,
 )
 from solver.strength import STRENGTH_RANGES
-from solver.strength_norm import AGE_GROUPS, SEXES
 
 # The handlers are named <verb>_<resource> (create_, read_; head_ for a HEAD): the operationIds published before
 # they were (issue 14) are kept, so that generated clients keep their method names. A new route gets FastAPI's

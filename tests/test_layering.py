@@ -14,8 +14,9 @@ REPO = Path(__file__).resolve().parent.parent
 # solver.capability: the capability questions' names and limits (light: it imports solver.scenario only at import);
 # solver.strength: the measured-strength ranges and mapping (pure Python: the form's fields and the plain words);
 # solver.result: the typed result the app serves as ResultPublic and reads (pydantic only, test below)
+# solver.settings: the result-changing settings (a frozen dataclass, no numpy): the grid rule's step in the schema
 APP_MAY_IMPORT = {"solver", "solver.scenario", "solver.version", "solver.capability", "solver.strength",
-                  "solver.time_limit", "solver.result", "worker",
+                  "solver.time_limit", "solver.result", "solver.settings", "worker",
                   "worker.store", "worker.settings"}
 
 

@@ -24,16 +24,18 @@ from app import names
 from app.errors import Problem
 from app.study_schemas import SweepField
 from solver.scenario import (
+    AGE_GROUPS,
+    AGE_RANGES,
     DEFAULT_MODEL_VARIANT,
     LABEL_MAX_CHARS,
     MODEL_VARIANTS,
     PAPER_SUBJECT_HEIGHT_M,
     PAPER_SUBJECT_MASS_KG,
     RANGES,
+    SEXES,
     Scenario,
 )
 from solver.strength import STRENGTH_RANGES
-from solver.strength_norm import AGE_GROUPS, AGE_RANGES, SEXES
 
 router = APIRouter(include_in_schema=False)
 SWEEPABLE = set(SweepField.__args__)  # type: ignore[attr-defined]  # what a study may sweep (the study page offers these)
